@@ -1,0 +1,114 @@
+"""PETSc matrices and solvers from numpy blocks; knows PETSc, not physics.
+
+Rows are split over the ranks by whole elements. A complex PETSc build takes the complex blocks
+as they are; a real build takes the real 2×2 embedding of seed App. A, x + iy ↦ (x, y) per unknown,
+a + ib ↦ [[a, −b], [b, a]]; a real block (static problem) needs no embedding in either build.
+
+The default direct solver: LAPACK LU on one rank; on several, the MPIDense matrix converted to
+MATSCALAPACK and factorised by ScaLAPACK (MPIDense has no parallel LU of its own in PETSc 3.18).
+`-bie_mat_type dense|scalapack|aij` and any -ksp_*/-pc_* options override this (e.g. `-bie_mat_type
+aij -pc_factor_mat_solver_type mumps`, or `-ksp_type gmres -pc_type bjacobi`).
+"""
+import numpy as np
+from mpi4py import MPI
+from petsc4py import PETSc
+
+COMPLEX = np.iscomplexobj(np.zeros(1, dtype=PETSc.ScalarType))
+
+
+def element_range(n_el, comm):
+    """Contiguous block of elements owned by this rank: (lo, hi)."""
+    size, rank = comm.size, comm.rank
+    base, extra = divmod(n_el, size)
+    lo = rank * base + min(rank, extra)
+    return lo, lo + base + (1 if rank < extra else 0)
+
+
+def embed_real(block):
+    """Real 2×2 embedding of a complex block (m, n) → (2m, 2n)."""
+    m, n = block.shape
+    out = np.empty((m, 2, n, 2))
+    out[:, 0, :, 0] = block.real
+    out[:, 0, :, 1] = -block.imag
+    out[:, 1, :, 0] = block.imag
+    out[:, 1, :, 1] = block.real
+    return out.reshape(2 * m, 2 * n)
+
+
+class DenseSystem:
+    """A distributed dense system A x = b: assembled once, factorised once, solved many times."""
+
+    def __init__(self, comm, n_el, dof_el, fill, real_problem):
+        """fill(lo, hi) returns the complex rows of elements lo..hi−1 (dof_el per element)."""
+        self.comm = comm
+        self.embed = (not COMPLEX) and (not real_problem)
+        self.lo, self.hi = element_range(n_el, comm)
+        scale = 2 if self.embed else 1
+        nloc = (self.hi - self.lo) * dof_el * scale
+        self.n = n_el * dof_el * scale
+        self.dof = dof_el * scale
+        A = PETSc.Mat().createDense(((nloc, self.n), (nloc, self.n)), comm=comm)
+        A.setUp()
+        block = fill(self.lo, self.hi)
+        if self.embed:
+            block = embed_real(block)
+        elif not COMPLEX:
+            block = block.real
+        arr = A.getDenseArray()
+        arr[:, :] = block
+        A.assemble()
+        self.A = A
+        self.ksp = None
+
+    def factor(self, options_prefix=""):
+        """Set up KSP (default: LU) and factorise; later solves are back-substitutions only."""
+        opts = PETSc.Options()
+        size = self.comm.size
+        mat_type = opts.getString("bie_mat_type", "scalapack" if size > 1 else "dense")
+        A = self.A
+        if mat_type == "scalapack":
+            A = self.A.convert("scalapack", PETSc.Mat())
+        elif mat_type == "aij":
+            A = self.A.convert("aij", PETSc.Mat())
+        elif mat_type != "dense":
+            raise ValueError(f"-bie_mat_type {mat_type}: must be dense, scalapack or aij")
+        ksp = PETSc.KSP().create(comm=self.comm)
+        ksp.setOperators(A)
+        ksp.setType("preonly")
+        pc = ksp.getPC()
+        pc.setType("lu")
+        if mat_type == "scalapack":
+            pc.setFactorSolverType("scalapack")
+        elif mat_type == "aij":
+            pc.setFactorSolverType("mumps")
+        else:
+            pc.setFactorSolverType("petsc")
+        ksp.setFromOptions()
+        ksp.setUp()
+        self.factored = A
+        self.ksp = ksp
+        self.x, self.b = A.createVecs()
+
+    def solve(self, rhs):
+        """Solve for a complex right-hand side given in full on every rank; full solution on every rank."""
+        rhs = np.asarray(rhs)
+        if self.embed:
+            rhs = np.stack([rhs.real, rhs.imag], axis=-1).reshape(-1)
+        elif not COMPLEX:
+            rhs = rhs.real
+        lo, hi = self.b.getOwnershipRange()
+        self.b.setArray(rhs[lo:hi])
+        self.ksp.solve(self.b, self.x)
+        reason = self.ksp.getConvergedReason()
+        if reason < 0:
+            raise RuntimeError(f"PETSc KSP failed to solve (reason {reason})")
+        parts = self.comm.allgather(self.x.getArray().copy())
+        x = np.concatenate(parts)
+        if self.embed:
+            x = x[0::2] + 1j * x[1::2]
+        return x.astype(complex)
+
+    def destroy(self):
+        for obj in (self.ksp, getattr(self, "factored", None), self.A):
+            if obj is not None:
+                obj.destroy()

@@ -1,0 +1,179 @@
+"""The case file: every key, its default and its allowed range in one table (SCHEMA).
+
+A case is YAML with the sections below (SI units). Keys marked REQUIRED have no default: the
+physics of a run must be stated, not assumed. `--set section.key=value` overrides a key after
+the file is read (the value is parsed as YAML). Validation errors are one line naming the key,
+the value and what is allowed; they are raised as CaseError.
+"""
+import difflib
+import math
+import os
+
+import yaml
+
+REQUIRED = object()
+
+# section -> key -> (default, type, check, allowed-text); one line each.
+SCHEMA = {
+    "material": {
+        "E": (REQUIRED, float, lambda v: v > 0, "a Young's modulus > 0 [Pa]"),
+        "nu": (REQUIRED, float, lambda v: -1.0 < v < 0.5, "a Poisson's ratio in (-1, 0.5)"),
+        "rho": (REQUIRED, float, lambda v: v > 0, "a density > 0 [kg/m^3]"),
+    },
+    "crack": {
+        "a": (REQUIRED, float, lambda v: v > 0, "the semi-axis along x1 > 0 [m]"),
+        "b": (REQUIRED, float, lambda v: v > 0, "the semi-axis along x2, 0 < b <= a [m]"),
+    },
+    "load": {
+        "k2a": (REQUIRED, float, lambda v: 0 <= v <= 50, "shear wave number x a in [0, 50] (0 = static)"),
+        "tau": (1.0, float, lambda v: v > 0, "the shear traction amplitude on the faces > 0 [Pa]"),
+    },
+    "mesh": {
+        "n_front": (64, int, lambda v: v >= 16 and v % 4 == 0, "elements along the whole front: a multiple of 4, >= 16"),
+        "band_rings": (6, int, lambda v: 2 <= v <= 64, "rings of equal width along the front, 2..64"),
+        "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
+    },
+    "solver": {
+        "symmetry": ("quarter", str, lambda v: v in ("quarter", "full"), "quarter | full"),
+        "sif_method": ("tip", str, lambda v: v in ("tip", "sqrt", "front"), "tip | sqrt | front"),
+        "sif_rows": (4, int, lambda v: 2 <= v <= 8, "element rows used by the SIF fit, 2..8"),
+        "kernel": ("hybrid", str, lambda v: v in ("hybrid", "series", "closed"), "hybrid | series | closed"),
+        "near_factor": (3.0, float, lambda v: 0 <= v <= 50, "refined quadrature within this many element sizes, 0..50"),
+    },
+    "petsc_options": ("", str, lambda v: True, "a string of PETSc options"),
+    "output": {
+        "path": ("results/out.h5", str, lambda v: v.endswith((".h5", ".hdf5")), "a file name ending in .h5"),
+    },
+    "contact": (None, type(None), lambda v: True, "null (frictional contact is not implemented yet)"),
+}
+
+
+class CaseError(ValueError):
+    """A case that cannot run; str() is the one-line message for the user."""
+
+
+def defaults():
+    """The case with every default filled in (REQUIRED keys left out)."""
+    out = {}
+    for sec, spec in SCHEMA.items():
+        if isinstance(spec, dict):
+            out[sec] = {k: v[0] for k, v in spec.items() if v[0] is not REQUIRED}
+        else:
+            out[sec] = spec[0]
+    return out
+
+
+def _suggest(name, names):
+    close = difflib.get_close_matches(name, list(names), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]}?)" if close else ""
+
+
+def _yaml11_float(path, text, allowed):
+    """PyYAML (YAML 1.1) reads `200.0e9` (no exponent sign) as a string: accept such numbers."""
+    try:
+        return float(text)
+    except ValueError:
+        raise CaseError(f"{path} = {text!r}: must be float, {allowed}") from None
+
+
+def _coerce(path, value, typ, check, allowed):
+    if typ is type(None):
+        if value is not None:
+            raise CaseError(f"{path} = {value!r}: must be {allowed}")
+        return None
+    if typ is float and isinstance(value, str):
+        value = _yaml11_float(path, value, allowed)
+    if typ is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = float(value)
+        if not math.isfinite(value):
+            raise CaseError(f"{path} = {value!r}: must be finite, {allowed}")
+    elif typ is int and isinstance(value, int) and not isinstance(value, bool):
+        pass
+    elif typ is str and isinstance(value, str):
+        pass
+    else:
+        raise CaseError(f"{path} = {value!r}: must be {typ.__name__}, {allowed}")
+    if not check(value):
+        raise CaseError(f"{path} = {value!r}: must be {allowed}")
+    return value
+
+
+def validate(raw):
+    """Check a parsed case against SCHEMA; return the resolved case (defaults filled in)."""
+    if not isinstance(raw, dict):
+        raise CaseError(f"case: must be a mapping of sections {sorted(SCHEMA)}, got {type(raw).__name__}")
+    case = {}
+    for sec in raw:
+        if sec not in SCHEMA:
+            raise CaseError(f"{sec}: unknown section{_suggest(sec, SCHEMA)}; allowed: {', '.join(SCHEMA)}")
+    for sec, spec in SCHEMA.items():
+        given = raw.get(sec)
+        if not isinstance(spec, dict):
+            value = spec[0] if sec not in raw else given
+            case[sec] = _coerce(sec, value, *spec[1:])
+            continue
+        if given is None:
+            given = {}
+        if not isinstance(given, dict):
+            raise CaseError(f"{sec} = {given!r}: must be a mapping with keys {', '.join(spec)}")
+        for key in given:
+            if key not in spec:
+                raise CaseError(f"{sec}.{key}: unknown key{_suggest(key, spec)}; allowed: {', '.join(spec)}")
+        case[sec] = {}
+        for key, (default, typ, check, allowed) in spec.items():
+            if key not in given:
+                if default is REQUIRED:
+                    raise CaseError(f"{sec}.{key}: missing; required, {allowed}")
+                case[sec][key] = default
+            else:
+                case[sec][key] = _coerce(f"{sec}.{key}", given[key], typ, check, allowed)
+    if case["crack"]["b"] > case["crack"]["a"]:
+        raise CaseError(f"crack.b = {case['crack']['b']!r}: must be <= crack.a = {case['crack']['a']!r} (a is the major semi-axis)")
+    return case
+
+
+def apply_override(raw, item):
+    """Apply one `section.key=value` override (value parsed as YAML) to the raw case dict."""
+    if "=" not in item:
+        raise CaseError(f"--set {item!r}: must be section.key=value")
+    path, text = item.split("=", 1)
+    parts = path.strip().split(".")
+    try:
+        value = yaml.safe_load(text) if text.strip() else ""
+    except yaml.YAMLError:
+        raise CaseError(f"--set {item!r}: value is not valid YAML") from None
+    if len(parts) == 1:
+        raw[parts[0]] = value
+    elif len(parts) == 2:
+        sec = raw.setdefault(parts[0], {})
+        if not isinstance(sec, dict):
+            raise CaseError(f"--set {item!r}: {parts[0]} is not a section")
+        sec[parts[1]] = value
+    else:
+        raise CaseError(f"--set {item!r}: key must be section.key")
+    return raw
+
+
+def load_case(path, overrides=()):
+    """Read, override and validate a case file; raise CaseError with a one-line message."""
+    if not os.path.isfile(path):
+        raise CaseError(f"case file {path!r}: not found")
+    try:
+        with open(path) as fh:
+            raw = yaml.safe_load(fh)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise CaseError(f"case file {path!r}: malformed YAML{where}") from None
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise CaseError(f"case file {path!r}: must be a mapping of sections, got {type(raw).__name__}")
+    for item in overrides:
+        apply_override(raw, item)
+    return validate(raw)
+
+
+def dump(case):
+    """The resolved case as YAML text (stored in every output file)."""
+    return yaml.safe_dump(case, sort_keys=False)

@@ -1,0 +1,123 @@
+"""Traction kernel of a planar crack (x3 = 0) under tangential displacement discontinuities.
+
+Time convention e^{iwt}, outgoing waves e^{-ikr}.  For r = y - x in the plane, r = |r|, r^ = r/r:
+
+    F_ab(r) = mu/(4 pi r^3) [A(r) delta_ab + B(r) r^_a r^_b],        a, b = 1, 2,
+
+from g_k = e^{-ikR}/(4 pi R), mu G_ij = g2 delta_ij + k2^-2 d_i d_j (g2 - g1) and
+F_ab = -mu [delta_ab d33 g2 + d_ab g2 + (4/k2^2) d_ab33 (g2 - g1)] at x3 = 0.
+With z2 = -i k2 r, z1 = gamma z2, gamma = c2/c1 = k1/k2:
+
+    A = 2 e^{z2}(1 - z2) + (4/z2^2)[e^{z2} P(z2) - e^{z1} P(z1)],            P(z) = z^2 - 3z + 3
+    B = -e^{z2} P(z2) + (4/z2^2)[e^{z2} Q(z2) - e^{z1} Q(z1)],   Q(z) = z^3 - 6z^2 + 15z - 15
+      = sum_n z2^n/n! a2_n + z1^n/n! a1_n  (coefficients in _series_coefficients).
+
+Static values A0 = 2 gamma^2 = (1-2nu)/(1-nu), B0 = 3(1 - 2 gamma^2) = 3nu/(1-nu).
+The n = 1 terms vanish, so dA = A - A0 and dB = B - B0 are O((k2 r)^2); the odd n = 3 term
+(Im, O(r^0) in F) is in A only, i.e. isotropic, as it must be since Im G is smooth.
+"""
+import numpy as np
+
+# Defaults measured against a 50-digit mpmath reference on 1e-6 <= k2r <= 100 (801 log points),
+# nu in {0, 0.25, 0.45}: hybrid max rel. error 7e-16 (dA), 2.4e-15 (dB); same for nu = -0.9 .. 0.499.
+SWITCH = 2.5
+N_TERMS = 30
+
+
+def wave_ratio(nu):
+    """gamma = c2/c1 = sqrt((1 - 2nu) / (2(1 - nu)))."""
+    return np.sqrt((1.0 - 2.0 * nu) / (2.0 * (1.0 - nu)))
+
+
+def static_coefficients(nu):
+    """(A0, B0) = ((1 - 2nu)/(1 - nu), 3nu/(1 - nu)) = (2 gamma^2, 3(1 - 2 gamma^2))."""
+    return (1.0 - 2.0 * nu) / (1.0 - nu), 3.0 * nu / (1.0 - nu)
+
+
+def _series_coefficients(n, gamma):
+    """Series coefficients (a2, a1 for A; b2, b1 for B) of z2^n/n! and z1^n/n!:
+    a2 = -2n(n-1)/(n+2), a1 = -4g^2(n-1)/(n+2), b2 = -(n-1)(n-2)(n-3)/(n+2), b1 = -4g^2(n-1)(n-3)/(n+2)."""
+    g2 = gamma * gamma
+    return (-2.0 * n * (n - 1) / (n + 2), -4.0 * g2 * (n - 1) / (n + 2),
+            -(n - 1) * (n - 2) * (n - 3) / (n + 2), -4.0 * g2 * (n - 1) * (n - 3) / (n + 2))
+
+
+def _series(k2r, gamma, n_terms):
+    """dA, dB = sum_{n=2}^{n_terms+1} (z2^n a2_n + z1^n a1_n)/n!, (same with b); terms built recursively."""
+    z2 = -1j * k2r
+    z1 = gamma * z2
+    t2 = z2 * z2 / 2.0
+    t1 = z1 * z1 / 2.0
+    dA = np.zeros_like(z2)
+    dB = np.zeros_like(z2)
+    for n in range(2, n_terms + 2):
+        a2, a1, b2, b1 = _series_coefficients(n, gamma)
+        dA += a2 * t2 + a1 * t1
+        dB += b2 * t2 + b1 * t1
+        t2 = t2 * z2 / (n + 1)
+        t1 = t1 * z1 / (n + 1)
+    return dA, dB
+
+
+def _closed(k2r, gamma):
+    """dA, dB from the closed form minus (A0, B0); 0 at k2r = 0."""
+    zero = k2r == 0
+    z2 = -1j * np.where(zero, 1.0, k2r)
+    z1 = gamma * z2
+    e2, e1 = np.exp(z2), np.exp(z1)
+    c = 4.0 / (z2 * z2)
+    A = 2.0 * e2 * (1.0 - z2) + c * (e2 * (z2 * z2 - 3.0 * z2 + 3.0) - e1 * (z1 * z1 - 3.0 * z1 + 3.0))
+    B = (-e2 * (z2 * z2 - 3.0 * z2 + 3.0)
+         + c * (e2 * (((z2 - 6.0) * z2 + 15.0) * z2 - 15.0) - e1 * (((z1 - 6.0) * z1 + 15.0) * z1 - 15.0)))
+    g2 = gamma * gamma
+    return np.where(zero, 0.0, A - 2.0 * g2), np.where(zero, 0.0, B - 3.0 * (1.0 - 2.0 * g2))
+
+
+def dynamic_coefficients(k2r, gamma, method="hybrid", switch=SWITCH, n_terms=N_TERMS):
+    """(dA, dB) = (A - A0, B - B0), complex, shaped like k2r (real, >= 0).
+
+    method: "series" (n = 2 .. n_terms+1), "closed" (closed form minus A0, B0), or "hybrid"
+    (series for k2r < switch, closed form elsewhere).  Where each fails (eps = 2.2e-16, measured):
+    series  -- terms grow to ~e^{k2r}/sqrt(2 pi k2r) before cancelling: rel. rounding error passes
+               1e-14 at k2r ~ 6, 1e-10 at 16, 1e-6 at 24 whatever n_terms; truncation needs
+               n_terms >~ 3 k2r + 12 (30 terms keep 1e-10 up to k2r ~ 5.6);
+    closed  -- (4/z2^2)[...] cancels O(1/z2^2) terms down to dA, dB = O(z2^2): rel. error
+               ~10 eps/(k2r)^4 for dA, ~50 eps/(gamma^4 (k2r)^4) for dB (dB ~ -gamma^4 (k2r)^2/2),
+               so 1e-10 is lost below k2r ~ 0.14 (nu = 0) to 0.32 (nu = 0.45).
+    Defaults SWITCH = 2.5, N_TERMS = 30: both methods <= 1e-14 there.
+    """
+    k2r = np.asarray(k2r, dtype=float)
+    if method == "series":
+        return _series(k2r, gamma, n_terms)
+    if method == "closed":
+        return _closed(k2r, gamma)
+    if method != "hybrid":
+        raise ValueError(f"method must be 'hybrid', 'series' or 'closed', not {method!r}")
+    dA = np.empty(k2r.shape, dtype=complex)
+    dB = np.empty(k2r.shape, dtype=complex)
+    low = k2r < switch
+    dA[low], dB[low] = _series(k2r[low], gamma, n_terms)
+    dA[~low], dB[~low] = _closed(k2r[~low], gamma)
+    return dA, dB
+
+
+def _kernel(r1, r2, scale, A, B):
+    """(F11, F12, F22) = scale/r^3 [A delta + B r^ r^]."""
+    r = np.hypot(r1, r2)
+    s = scale / r ** 3
+    c, d = r1 / r, r2 / r
+    return s * (A + B * c * c), s * (B * c * d), s * (A + B * d * d)
+
+
+def static_kernel(r1, r2, mu, nu):
+    """F_static = mu/(4 pi (1-nu) r^3) [(1-2nu) delta + 3nu r^ r^]; returns (F11, F12, F22)."""
+    A0, B0 = static_coefficients(nu)
+    return _kernel(np.asarray(r1, float), np.asarray(r2, float), mu / (4.0 * np.pi), A0, B0)
+
+
+def dynamic_remainder(r1, r2, k2, gamma, mu, **coeff_opts):
+    """F - F_static = mu/(4 pi r^3) [dA delta + dB r^ r^] (complex), dA, dB at k2 r; returns (dF11, dF12, dF22).
+    coeff_opts go to dynamic_coefficients."""
+    r1, r2 = np.asarray(r1, float), np.asarray(r2, float)
+    dA, dB = dynamic_coefficients(k2 * np.hypot(r1, r2), gamma, **coeff_opts)
+    return _kernel(r1, r2, mu / (4.0 * np.pi), dA, dB)

@@ -1,0 +1,115 @@
+"""The seam between physics and PETSc: (rows, columns, k2a) → complex numpy influence blocks.
+
+Units: lengths in a, tractions in μ (so μ = 1, k2 = k2a). Entry H[p, e, α, β] is the traction
+component α at collocation point x_p due to a unit Δu_β on element e (seed eqs. 24–25):
+    H = −∫_{Ω_e} F_αβ(y − x_p) dy,   F = F_static + ΔF,
+with F_static = 1/(4π(1−ν)r³)[(1−2ν)δ_αβ + 3ν r̂_α r̂_β] integrated exactly (Hadamard finite part
+on the element itself, closed-form contour integrals everywhere: singular.static_integrals) and
+the weakly singular remainder ΔF = O(k²/r) (kernels.dynamic_remainder) by quadrature: a polar rule
+on the element itself, a subdivided degree-5 fan rule on near elements (centroid distance below
+near_factor element diameters), the centroid rule elsewhere.
+
+Quarter symmetry folds the four images of each column element: H_q[p, j, α, β] = Σ_s σ_β(s) H[p, s(j), α, β]
+with σ from mesh.IMAGE_SIGNS (Δu1 even/even, Δu2 odd/odd).
+"""
+import numpy as np
+
+from . import kernels, mesh as meshmod, singular
+
+# Rows per chunk: bounds the (rows × elements) temporaries to a few tens of MB.
+ROW_CHUNK = 96
+# Near-field rule for ΔF: degree-5 fan triangles, each split into SUBDIVIDE² pieces.
+NEAR_DEGREE, NEAR_SUBDIVIDE = 5, 2
+# Self-element polar rule (per triangle from the collocation point): angle × radius points.
+SELF_THETA, SELF_R = 8, 6
+
+
+class Columns:
+    """One set of column elements with the quadrature data the blocks need (built once per mesh)."""
+
+    def __init__(self, verts):
+        self.verts = verts
+        self.areas, self.centroids = singular.polygon_area_centroid(verts)
+        self.diam = 2.0 * np.linalg.norm(verts - self.centroids[:, None, :], axis=2).max(axis=1)
+        self.near_pts, self.near_w = singular.fan_rule(verts, NEAR_DEGREE, subdivide=NEAR_SUBDIVIDE)
+
+
+class Operator:
+    """Influence blocks of one mesh at one frequency; knows physics, not PETSc."""
+
+    def __init__(self, mesh, k2a, nu, kernel="hybrid", near_factor=3.0):
+        self.mesh, self.k2a, self.nu = mesh, float(k2a), float(nu)
+        self.kernel, self.near_factor = kernel, float(near_factor)
+        self.gamma = kernels.wave_ratio(nu)
+        images = range(4) if mesh.quarter else range(1)
+        self.columns = [Columns(meshmod.mirror(mesh.verts, s) if s else mesh.verts) for s in images]
+        if self.k2a > 0:
+            self.self_pts, self.self_w = singular.polar_rule(mesh.centroids, mesh.verts, SELF_THETA, SELF_R)
+
+    @property
+    def n_elements(self):
+        return self.mesh.n
+
+    def block(self, lo, hi):
+        """Complex block for row elements lo..hi−1 against all unknowns: shape (2(hi−lo), 2N).
+
+        Row index 2p + α, column index 2j + β (unknowns interleaved per element).
+        """
+        out = np.empty((hi - lo, 2, self.mesh.n, 2), dtype=complex)
+        for c0 in range(lo, hi, ROW_CHUNK):
+            c1 = min(hi, c0 + ROW_CHUNK)
+            h = self._rows(np.arange(c0, c1))
+            out[c0 - lo:c1 - lo] = h.transpose(0, 2, 1, 3)
+        return out.reshape(2 * (hi - lo), 2 * self.mesh.n)
+
+    def _rows(self, rows):
+        """H for collocation rows (P,) against the solved elements: (P, N, 2, 2)."""
+        x = self.mesh.centroids[rows]
+        total = np.zeros((len(rows), self.mesh.n, 2, 2), dtype=complex)
+        for s, cols in enumerate(self.columns):
+            h = self._static(x, cols)
+            if self.k2a > 0:
+                h = h + self._dynamic(rows, x, cols, own=(s == 0))
+            sign = meshmod.IMAGE_SIGNS[s] if self.mesh.quarter else np.ones(2)
+            total += h * sign[None, None, None, :]
+        return -total
+
+    def _static(self, x, cols):
+        S, M11, M12, M22 = singular.static_integrals(x, cols.verts)
+        c = 1.0 / (4 * np.pi * (1 - self.nu))
+        iso = (1 - 2 * self.nu) * S
+        f = np.empty(S.shape + (2, 2), dtype=complex)
+        f[..., 0, 0] = c * (iso + 3 * self.nu * M11)
+        f[..., 1, 1] = c * (iso + 3 * self.nu * M22)
+        f[..., 0, 1] = f[..., 1, 0] = c * 3 * self.nu * M12
+        return f
+
+    def _remainder(self, r):
+        """ΔF at in-plane separations r (..., 2) as (..., 2, 2)."""
+        d11, d12, d22 = kernels.dynamic_remainder(r[..., 0], r[..., 1], self.k2a, self.gamma, 1.0,
+                                                  method=self.kernel)
+        return np.stack([np.stack([d11, d12], -1), np.stack([d12, d22], -1)], -2)
+
+    def _dynamic(self, rows, x, cols, own):
+        """∫ ΔF over every column element for the rows x (P, 2): (P, E, 2, 2)."""
+        r = cols.centroids[None, :, :] - x[:, None, :]
+        dist = np.linalg.norm(r, axis=2)
+        near = dist < self.near_factor * cols.diam[None, :]
+        if own:
+            near[np.arange(len(rows)), rows] = False  # the own element is done by the polar rule
+        r_safe = np.where((dist > 0)[..., None], r, 1.0)
+        out = self._remainder(r_safe) * cols.areas[None, :, None, None]
+        p, e = np.nonzero(near)
+        if len(p):
+            rr = cols.near_pts[e] - x[p][:, None, :]
+            out[p, e] = np.einsum("nq,nqab->nab", cols.near_w[e], self._remainder(rr))
+        if own:
+            rr = self.self_pts[rows] - x[:, None, :]
+            out[np.arange(len(rows)), rows] = np.einsum("nq,nqab->nab", self.self_w[rows], self._remainder(rr))
+        return out
+
+    def load(self, tau=1.0):
+        """Right-hand side for a uniform face traction τ along x1 (units of μ): (2N,), p1 = τ, p2 = 0."""
+        rhs = np.zeros((self.mesh.n, 2), dtype=complex)
+        rhs[:, 0] = tau
+        return rhs.reshape(-1)

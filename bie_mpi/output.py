@@ -1,0 +1,46 @@
+"""HDF5 writer (rank 0): results, mesh and provenance, written to a temporary name and renamed,
+so a file under the final name is always complete.
+
+Layout: root attrs bie_mpi_version, case (resolved YAML), petsc_version, scalar_type, mpi_size;
+/mesh/centroids (N, 2) [m], /mesh/areas (N,) [m²]; /solution/du (N, 2) complex Δu amplitude [m];
+/sif/beta_deg (M,), /sif/KII, /sif/KIII (M,) complex amplitudes [Pa √m], /sif/KII_over_static,
+/sif/KIII_over_static (M,) = max over the period |K| / |K_static| (NaN where K_static = 0) with
+attrs KII_max_over_static_beta0, KIII_max_over_static_beta90; /timing attrs (seconds).
+"""
+import os
+
+import h5py
+import numpy as np
+
+
+def check_writable(path, overwrite):
+    """One-line reason why `path` cannot be the output, or None."""
+    if os.path.exists(path) and not overwrite:
+        return f"output.path = {path!r}: exists; pass --overwrite to replace it"
+    folder = os.path.dirname(os.path.abspath(path))
+    try:
+        os.makedirs(folder, exist_ok=True)
+    except OSError as exc:
+        return f"output.path = {path!r}: cannot create folder {folder!r} ({exc.strerror})"
+    if not os.access(folder, os.W_OK):
+        return f"output.path = {path!r}: folder {folder!r} is not writable"
+    return None
+
+
+def write(path, attrs, groups):
+    """Write root `attrs` and `groups` {name: (datasets dict, attrs dict)}; atomic rename at the end."""
+    tmp = f"{path}.tmp-{os.getpid()}"
+    try:
+        with h5py.File(tmp, "w") as f:
+            for k, v in attrs.items():
+                f.attrs[k] = v
+            for name, (data, gattrs) in groups.items():
+                g = f.create_group(name)
+                for k, v in data.items():
+                    g.create_dataset(k, data=np.asarray(v))
+                for k, v in gattrs.items():
+                    g.attrs[k] = v
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)

@@ -1,0 +1,119 @@
+"""Stress intensity factors along the front from Δu near it; static references.
+
+Seed eqs. (26)–(27), in units μ = 1, a = 1 (K in units τ√a):
+    K_II = 1/(4(1−ν)) √(2π/d) Δu·n,   K_III = 1/4 √(2π/d) Δu·t,   t = e3 × n,  d → 0.
+Estimators, from the element rows k = 0..m−1 of each front station (centroid distance d_k):
+  front  eq. (26) on the front element alone: biased by a fixed +25 % that never shrinks;
+  sqrt   least squares Δu = c √d over the rows: biased by the same row pattern, slow convergence;
+  tip    (default) each row's eq. (26) value divided by ρ_k, then a line in d extrapolated to d = 0.
+         ρ_k is the universal ratio of the collocation solution to the exact √d profile in row k
+         near a straight front (ρ_0 = 1.2533 ≈ √(π/2), ρ_1 = 1.0854, ρ_2 = 1.0509, ...). It is a
+         property of piecewise-constant collocation of the hypersingular operator: element strips
+         parallel to a straight front reduce the 3-D equations exactly to the 2-D ones (mode II and
+         III alike, any ν), so ρ_k is computed from the 2-D Toeplitz system (tip_factors).
+The static references are Kassir & Sih's (penny limit for a = b), `../shared/reference/README.md`:
+    K_II = τ k² √(πb) k′ cos β / [B (sin²β + k′² cos²β)^¼],
+    K_III = −(1−ν) τ k² √(πb) sin β / [B (sin²β + k′² cos²β)^¼],
+    B = (k² − ν) E(k) + ν k′² K(k),  k² = 1 − b²/a², k′ = b/a   (seed eq. (33) prints ν k′ K: a misprint).
+"""
+import numpy as np
+from functools import lru_cache
+
+from scipy.linalg import solve_toeplitz
+from scipy.special import ellipe, ellipk
+
+from .mesh import front_foot
+
+
+def static_sif(beta, aspect, nu, tau=1.0):
+    """Exact static (K_II, K_III)(β) for shear τ along x1, units τ√a (a = 1, b = aspect)."""
+    beta = np.asarray(beta, dtype=float)
+    k2 = 1.0 - aspect ** 2
+    if k2 < 1e-14:
+        factor = 4.0 / (np.pi * (2.0 - nu))  # lim k²/B as b → a
+    else:
+        B = (k2 - nu) * ellipe(k2) + nu * aspect ** 2 * ellipk(k2)
+        factor = k2 / B
+    g = (np.sin(beta) ** 2 + aspect ** 2 * np.cos(beta) ** 2) ** 0.25
+    root = np.sqrt(np.pi * aspect)
+    return (tau * factor * root * aspect * np.cos(beta) / g,
+            -(1.0 - nu) * tau * factor * root * np.sin(beta) / g)
+
+
+def _fit_sqrt(d, u):
+    """c in u ≈ c √d (least squares): (S,) from d, u of shape (S, m)."""
+    s = np.sqrt(d)
+    return np.sum(s * u, axis=1) / np.sum(s * s, axis=1)
+
+
+@lru_cache(maxsize=None)
+def tip_factors(m, n=8000):
+    """ρ_k, k < m: collocation Δu over exact √ profile in row k from the front, as n → ∞.
+
+    2-D crack (−1, 1), n equal elements, collocation at centres: H_ij = 1/(x_i − b_j) − 1/(x_i − a_j)
+    (finite part of ∫ dξ/(x − ξ)² over element j), H u = −1 has the exact solution √(1 − x²)/π.
+    The error of ρ_k is O(1/n); Richardson extrapolation over n and 2n.
+    """
+    def ratios(n):
+        h = 2.0 / n
+        dist = np.arange(n) * h
+        u = solve_toeplitz(1.0 / (dist - h / 2) - 1.0 / (dist + h / 2), -np.ones(n))
+        x = 1.0 - h * (np.arange(m) + 0.5)
+        return u[::-1][:m] * np.pi / np.sqrt(1.0 - x ** 2)
+    return tuple(2.0 * ratios(2 * n) - ratios(n))
+
+
+def _fit_tip(d, u):
+    """c of u/ρ_k ≈ √d (c + c' d): a line in d through the bias-free row values, at d = 0."""
+    m = d.shape[1]
+    rows = u / np.sqrt(d) / np.array(tip_factors(m))
+    if m == 1:
+        return rows[:, 0]
+    dm = d - d.mean(axis=1, keepdims=True)
+    slope = np.sum(dm * rows, axis=1) / np.sum(dm * dm, axis=1)
+    return rows.mean(axis=1) - slope * d.mean(axis=1)
+
+
+class FrontStations:
+    """The front stations of a mesh: for each, the elements of its first m rows and their geometry."""
+
+    def __init__(self, mesh, rows):
+        if rows > mesh.band_rings:
+            raise ValueError(f"solver.sif_rows = {rows}: must not exceed mesh.band_rings = {mesh.band_rings}")
+        n_q = int(np.sum((mesh.ring == 0) & (mesh.station >= 0))) // (1 if mesh.quarter else 4)
+        image = np.arange(mesh.n) // (mesh.n // (1 if mesh.quarter else 4))
+        key = image * n_q + mesh.station
+        self.index = np.full((key.max() + 1, rows), -1)
+        for k in range(rows):
+            sel = np.nonzero((mesh.ring == k) & (mesh.station >= 0))[0]
+            self.index[key[sel], k] = sel
+        d, beta, n = front_foot(mesh.centroids[self.index.reshape(-1)], mesh.aspect)
+        shape = self.index.shape
+        self.d = d.reshape(shape)
+        self.n = n.reshape(shape + (2,))
+        self.beta = np.mod(beta.reshape(shape)[:, 0], 2 * np.pi)
+        self.quarter = mesh.quarter
+
+    def sif(self, du, nu, method="tip"):
+        """Complex (K_II, K_III) at the stations from complex Δu (N, 2) (units τ√a)."""
+        u = du[self.index]                      # (S, m, 2)
+        un = np.sum(u * self.n, axis=2)
+        ut = u[..., 1] * self.n[..., 0] - u[..., 0] * self.n[..., 1]  # Δu·t, t = (−n2, n1)
+        if method == "front":
+            cn, ct = un[:, 0] / np.sqrt(self.d[:, 0]), ut[:, 0] / np.sqrt(self.d[:, 0])
+        elif method == "sqrt":
+            cn, ct = _fit_sqrt(self.d, un), _fit_sqrt(self.d, ut)
+        elif method == "tip":
+            cn, ct = _fit_tip(self.d, un), _fit_tip(self.d, ut)
+        else:
+            raise ValueError(f"solver.sif_method = {method!r}: must be tip, sqrt or front")
+        root = np.sqrt(2 * np.pi)
+        return root * cn / (4 * (1 - nu)), root * ct / 4
+
+
+def even_extrapolate(x, y, x0):
+    """Value at x0 of y(x) even about x0, from the two samples nearest x0: y ≈ c0 + c2 (x − x0)²."""
+    order = np.argsort(np.abs(x - x0))[:2]
+    s = (x[order] - x0) ** 2
+    v = y[order]
+    return (v[0] * s[1] - v[1] * s[0]) / (s[1] - s[0])

@@ -1,0 +1,225 @@
+"""bie_mpi.environment.prepare(): PETSc build choice and BLAS threads, checked in subprocesses
+(the scalar type cannot change inside a process once petsc4py is imported)."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from mpi_util import REPO_ROOT, has_mpirun, has_scalar, python_executable, run_python, skip_reason
+
+_SCRUB = (
+    "PETSC_DIR", "PETSC_ARCH", "BIE_MPI_SCALAR", "OMPI_COMM_WORLD_SIZE", "PMI_SIZE",
+    "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS",
+)
+
+_REPORT = textwrap.dedent(
+    """
+    import json, os, sys
+    import bie_mpi
+    numpy_before = "numpy" in sys.modules
+    petsc_before = "petsc4py" in sys.modules
+    out = {
+        "numpy_before": numpy_before,
+        "petsc_before": petsc_before,
+        "PETSC_DIR": os.environ.get("PETSC_DIR"),
+        "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS"),
+        "version": bie_mpi.__version__,
+    }
+    if os.environ.get("WANT_PETSC") == "1":
+        from petsc4py import PETSc
+        import numpy
+        out["scalar"] = numpy.dtype(PETSc.ScalarType).name
+    print("REPORT " + json.dumps(out))
+    """
+)
+
+
+def _run(env_overrides=None, want_petsc=True):
+    env = {k: v for k, v in os.environ.items() if k not in _SCRUB}
+    env["WANT_PETSC"] = "1" if want_petsc else "0"
+    env.update(env_overrides or {})
+    res = subprocess.run(
+        [python_executable(), "-c", _REPORT], env=env, cwd=str(REPO_ROOT),
+        capture_output=True, text=True, timeout=120,
+    )
+    return res
+
+
+def _report(res):
+    assert res.returncode == 0, f"exit {res.returncode}\nstdout:\n{res.stdout}\nstderr:\n{res.stderr}"
+    line = [l for l in res.stdout.splitlines() if l.startswith("REPORT ")][-1]
+    return json.loads(line[len("REPORT "):])
+
+
+def _debian_dir(scalar):
+    from bie_mpi.environment import debian_petsc_dir  # pure stdlib, safe to import here
+    return debian_petsc_dir(scalar)
+
+
+# ---------------------------------------------------------------- PETSc choice
+
+@pytest.mark.parametrize(
+    "scalar_env, expected",
+    [(None, "complex128"), ("complex", "complex128"), ("real", "float64"), (" Real ", "float64")],
+)
+def test_scalar_choice(scalar_env, expected):
+    want = "real" if expected == "float64" else "complex"
+    if _debian_dir(want) is None:
+        pytest.skip(f"no Debian {want} PETSc build under /usr/lib/petscdir")
+    env = {} if scalar_env is None else {"BIE_MPI_SCALAR": scalar_env}
+    rep = _report(_run(env))
+    assert rep["scalar"] == expected
+    assert rep["PETSC_DIR"] == _debian_dir(want)
+    assert rep["version"] == "0.1.0"
+
+
+def test_prepare_runs_before_numpy_and_petsc4py():
+    rep = _report(_run(want_petsc=False))
+    assert rep["numpy_before"] is False, "import bie_mpi must not import numpy (threads must be set first)"
+    assert rep["petsc_before"] is False, "import bie_mpi must not import petsc4py (PETSC_DIR must be set first)"
+
+
+def test_invalid_scalar_is_an_error():
+    res = _run({"BIE_MPI_SCALAR": "quaternion"}, want_petsc=False)
+    assert res.returncode != 0
+    assert "BIE_MPI_SCALAR" in res.stderr and "complex" in res.stderr
+
+
+def test_existing_petsc_dir_is_left_alone():
+    """A PETSC_DIR already set (cluster module, or the user's choice) wins over BIE_MPI_SCALAR."""
+    real_dir = _debian_dir("real")
+    if real_dir is None:
+        pytest.skip("no Debian real PETSc build to point PETSC_DIR at")
+    # Set PETSC_DIR before the interpreter starts, as a module would; Debian's .pth then finds it.
+    res = _run({"PETSC_DIR": real_dir, "BIE_MPI_SCALAR": "complex"})
+    rep = _report(res)
+    assert rep["PETSC_DIR"] == real_dir
+    assert rep["scalar"] == "float64"
+    assert "PETSC_DIR wins" in res.stderr  # the conflict is reported, not silently ignored
+
+
+def test_prepare_is_idempotent_in_process():
+    code = textwrap.dedent(
+        """
+        import os, sys
+        import bie_mpi
+        from bie_mpi import environment
+        first = os.environ.get("PETSC_DIR")
+        n = len(sys.path)
+        environment.prepare()
+        environment.prepare()
+        assert os.environ.get("PETSC_DIR") == first, (first, os.environ.get("PETSC_DIR"))
+        print("OK", len(sys.path) - n)
+        """
+    )
+    env = {k: v for k, v in os.environ.items() if k not in _SCRUB}
+    res = subprocess.run([python_executable(), "-c", code], env=env, cwd=str(REPO_ROOT),
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split()[-2:] == ["OK", "0"]
+
+
+def test_debian_dir_glob_prefers_newest(tmp_path):
+    from bie_mpi.environment import debian_petsc_dir
+    for ver in ("petsc3.18", "petsc3.9", "petsc3.21", "petsc64-3.30"):
+        for s in ("complex", "real"):
+            (tmp_path / ver / f"x86_64-linux-gnu-{s}" / "lib/python3/dist-packages/petsc4py").mkdir(parents=True)
+    assert debian_petsc_dir("complex", root=str(tmp_path)).endswith("petsc3.21/x86_64-linux-gnu-complex")
+    assert debian_petsc_dir("real", root=str(tmp_path)).endswith("petsc3.21/x86_64-linux-gnu-real")
+    assert debian_petsc_dir("real", root=str(tmp_path / "nothing")) is None
+
+
+# ---------------------------------------------------------------- threads
+
+@pytest.mark.parametrize("var", ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"])
+def test_threads_pinned_under_multirank_mpi(var):
+    rep = _report(_run({var: "2"}, want_petsc=False))
+    assert rep["OPENBLAS_NUM_THREADS"] == "1"
+    assert rep["OMP_NUM_THREADS"] == "1"
+
+
+def test_threads_user_value_kept():
+    rep = _report(_run({"OMPI_COMM_WORLD_SIZE": "4", "OPENBLAS_NUM_THREADS": "3"}, want_petsc=False))
+    assert rep["OPENBLAS_NUM_THREADS"] == "3"
+    assert rep["OMP_NUM_THREADS"] == "1"
+
+
+@pytest.mark.parametrize("size", [None, "1"])
+def test_threads_untouched_serial(size):
+    env = {} if size is None else {"OMPI_COMM_WORLD_SIZE": size}
+    rep = _report(_run(env, want_petsc=False))
+    assert rep["OPENBLAS_NUM_THREADS"] is None
+    assert rep["OMP_NUM_THREADS"] is None
+
+
+# ---------------------------------------------------------------- under mpirun
+
+_HELLO = textwrap.dedent(
+    """
+    import os
+    import bie_mpi
+    from petsc4py import PETSc
+    import numpy
+    c = PETSc.COMM_WORLD
+    PETSc.Sys.syncPrint(f"RANK {c.rank} {c.size} {numpy.dtype(PETSc.ScalarType).name} "
+                        f"{os.environ.get('OPENBLAS_NUM_THREADS')}")
+    PETSc.Sys.syncFlush()
+    """
+)
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("scalar, dtype", [("complex", "complex128"), ("real", "float64")])
+def test_two_rank_petsc_hello(tmp_path, scalar, dtype):
+    if not has_mpirun():
+        pytest.skip("mpirun not found")
+    if not has_scalar(scalar):
+        pytest.skip(skip_reason(scalar))
+    script = tmp_path / "hello.py"
+    script.write_text(_HELLO)
+    res = run_python(2, script, scalar=scalar, timeout=180)
+    assert res.returncode == 0, f"stdout:\n{res.stdout}\nstderr:\n{res.stderr}"
+    lines = sorted(l.split() for l in res.stdout.splitlines() if l.startswith("RANK "))
+    assert lines == [["RANK", "0", "2", dtype, "1"], ["RANK", "1", "2", dtype, "1"]], res.stdout
+
+
+@pytest.mark.mpi
+def test_run_python_timeout_kills_process_group(tmp_path):
+    if not has_mpirun():
+        pytest.skip("mpirun not found")
+    script = tmp_path / "sleep.py"
+    pidfile = tmp_path / "pids"
+    script.write_text(
+        "import os, time\n"
+        f"open({str(pidfile)!r}, 'a').write(f'{{os.getpid()}}\\n')\n"
+        "time.sleep(600)\n"
+    )
+    with pytest.raises(subprocess.TimeoutExpired):
+        run_python(2, script, timeout=8)
+    import time
+    pids = [int(p) for p in pidfile.read_text().split()] if pidfile.exists() else []
+    assert len(pids) == 2, f"both ranks should have started within the timeout, got pids {pids}"
+    deadline = time.time() + 10
+    alive = pids
+    while alive and time.time() < deadline:
+        alive = [p for p in alive if _alive(p)]
+        time.sleep(0.2)
+    assert not alive, f"ranks still running after timeout: {alive}"
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie is dead for our purposes
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
