@@ -43,20 +43,35 @@ def _series_coefficients(n, gamma):
 
 
 def _series(k2r, gamma, n_terms):
-    """dA, dB = sum_{n=2}^{n_terms+1} (z2^n a2_n + z1^n a1_n)/n!, (same with b); terms built recursively."""
-    z2 = -1j * k2r
-    z1 = gamma * z2
-    t2 = z2 * z2 / 2.0
-    t1 = z1 * z1 / 2.0
-    dA = np.zeros_like(z2)
-    dB = np.zeros_like(z2)
-    for n in range(2, n_terms + 2):
-        a2, a1, b2, b1 = _series_coefficients(n, gamma)
-        dA += a2 * t2 + a1 * t1
-        dB += b2 * t2 + b1 * t1
-        t2 = t2 * z2 / (n + 1)
-        t1 = t1 * z1 / (n + 1)
-    return dA, dB
+    """dA, dB = sum_{n=2}^{n_terms+1} (z2^n a2_n + z1^n a1_n)/n!, (same with b).
+
+    z2 = -i k2r is imaginary, so with c_n = (-i)^n (a2_n + gamma^n a1_n)/n! the sum is a polynomial
+    in the real x = k2r: even n give the real part, odd n the imaginary part, each by Horner in x^2.
+    """
+    x = np.asarray(k2r, dtype=float)
+    ca, cb = _series_polynomials(gamma, n_terms)
+    x2 = x * x
+    out = []
+    for c in (ca, cb):
+        even, odd = c[0::2].real, c[1::2].imag
+        re = np.full(x.shape, even[-1])
+        for a in even[-2::-1]:
+            re = re * x2 + a
+        im = np.full(x.shape, odd[-1])
+        for a in odd[-2::-1]:
+            im = im * x2 + a
+        out.append(x2 * (re + 1j * x * im))
+    return out[0], out[1]
+
+
+def _series_polynomials(gamma, n_terms):
+    """Coefficients of x^(n-2), n = 2 .. n_terms+1, of dA and dB as polynomials in x = k2r."""
+    n = np.arange(2, n_terms + 2, dtype=float)
+    a2, a1, b2, b1 = _series_coefficients(n, gamma)
+    fact = np.cumprod(np.concatenate([[2.0], n[1:]]))  # n!
+    phase = (-1j) ** np.arange(2, n_terms + 2) * (1.0 + 0j)
+    g = gamma ** n
+    return phase * (a2 + g * a1) / fact, phase * (b2 + g * b1) / fact
 
 
 def _closed(k2r, gamma):

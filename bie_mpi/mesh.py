@@ -4,8 +4,9 @@ Layout (one quadrant, then mirrored): the front X(β) = (a cos β, b sin β) is 
 pieces of equal arc length per quadrant. A *band* of `band_rings` rings of width w lies along the
 front, bounded by the parallel curves X(β) − d n(β), d = k·w, and by normal rays; its elements are
 near-square when w = front element length (front_ratio = 1), and their centroids sit on the front's
-normal lines, where the SIF estimator reads Δu. Inside the band, rings are homothetic copies of the
-band's inner curve shrinking to the centre, with the tangential count halved as the rings shrink.
+normal lines, where the SIF estimator reads Δu. Inside the band, rings interpolate between the band's
+inner curve and the segment |x1| ≤ a − b on the major axis (the centre for a penny), with equal
+spacing on both axes, and the tangential count halved as the rings shrink.
 Neighbouring rings share every vertex of their common curve (elements are polygons, conforming).
 
 The quadrant mesh is mirrored in x1 = 0 and x2 = 0; image s of quadrant element i is full element
@@ -130,17 +131,26 @@ def build_quarter(aspect, n_front, band_rings, front_ratio):
         return f
 
     front_div = front_arclength_params(nq, aspect)
-    # Interior: homothetic copies u·C(β) of the band's inner curve C, u from 1 to 0.
+    # Interior: curves (1 − λ) C(β) + λ S(β) between the band's inner curve C and the segment
+    # S(β) = ((1 − b/a) cos β, 0) (the centre for a penny): both axes see the same spacing
+    # depth_to_S / n_inner ≈ w, so interior elements stay near-square on an ellipse too.
     inner_curve = band_curve(depth)
-    reach = np.linalg.norm(inner_curve(np.linspace(0, np.pi / 2, 65)), axis=1).mean()
-    n_inner = max(1, int(round(reach / w)))
-    u_levels = 1.0 - np.arange(n_inner + 1) / n_inner
-    # Tangential count per interior ring: halve while the ring's quadrant arc exceeds ~w per piece.
-    quad_len = np.sum(np.linalg.norm(np.diff(inner_curve(np.linspace(0, np.pi / 2, 257)), axis=0), axis=1))
+    seg = 1.0 - aspect
+
+    def interior_curve(lam):
+        def f(beta):
+            return (1.0 - lam) * inner_curve(beta) + lam * np.stack([seg * np.cos(beta), 0.0 * beta], axis=-1)
+        return f
+
+    n_inner = max(1, int(round((aspect - depth) / w)))
+    lams = np.arange(n_inner + 1) / n_inner
+    # Tangential count per interior ring: halve while its pieces would be shorter than 0.7 w.
+    probe = np.linspace(0, np.pi / 2, 257)
     counts, n = [], nq
     for k in range(n_inner):
-        u_mid = 0.5 * (u_levels[k] + u_levels[k + 1])
-        while n > 1 and u_mid * quad_len / n < 0.7 * w:
+        pts = interior_curve(0.5 * (lams[k] + lams[k + 1]))(probe)
+        length = np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+        while n > 1 and length / n < 0.7 * w:
             n = (n + 1) // 2
         counts.append(n)
 
@@ -148,8 +158,8 @@ def build_quarter(aspect, n_front, band_rings, front_ratio):
     curves = [band_curve(k * w) for k in range(band_rings + 1)]
     divisions = [front_div] * band_rings
     for k in range(n_inner):
-        u = u_levels[k + 1]
-        curves.append((lambda uu: (lambda beta: uu * inner_curve(beta)))(u) if u > 0 else None)
+        last = k + 1 == n_inner
+        curves.append(None if (last and seg < MERGE_TOL) else interior_curve(lams[k + 1]))
         divisions.append(front_div if counts[k] == nq else front_arclength_params(counts[k], aspect))
     polys, ring, station = [], [], []
     for r, div in enumerate(divisions):

@@ -84,11 +84,15 @@ class Operator:
         f[..., 0, 1] = f[..., 1, 0] = c * 3 * self.nu * M12
         return f
 
-    def _remainder(self, r):
-        """ΔF at in-plane separations r (..., 2) as (..., 2, 2)."""
-        d11, d12, d22 = kernels.dynamic_remainder(r[..., 0], r[..., 1], self.k2a, self.gamma, 1.0,
-                                                  method=self.kernel)
-        return np.stack([np.stack([d11, d12], -1), np.stack([d12, d22], -1)], -2)
+    def _remainder(self, r, weights=None):
+        """ΔF at in-plane separations r (..., Q, 2) [summed over Q with `weights`] as (..., 2, 2)."""
+        comps = kernels.dynamic_remainder(r[..., 0], r[..., 1], self.k2a, self.gamma, 1.0, method=self.kernel)
+        if weights is not None:
+            comps = [np.sum(weights * c, axis=-1) for c in comps]
+        d11, d12, d22 = comps
+        out = np.empty(d11.shape + (2, 2), dtype=complex)
+        out[..., 0, 0], out[..., 0, 1], out[..., 1, 0], out[..., 1, 1] = d11, d12, d12, d22
+        return out
 
     def _dynamic(self, rows, x, cols, own):
         """∫ ΔF over every column element for the rows x (P, 2): (P, E, 2, 2)."""
@@ -101,11 +105,9 @@ class Operator:
         out = self._remainder(r_safe) * cols.areas[None, :, None, None]
         p, e = np.nonzero(near)
         if len(p):
-            rr = cols.near_pts[e] - x[p][:, None, :]
-            out[p, e] = np.einsum("nq,nqab->nab", cols.near_w[e], self._remainder(rr))
+            out[p, e] = self._remainder(cols.near_pts[e] - x[p][:, None, :], cols.near_w[e])
         if own:
-            rr = self.self_pts[rows] - x[:, None, :]
-            out[np.arange(len(rows)), rows] = np.einsum("nq,nqab->nab", self.self_w[rows], self._remainder(rr))
+            out[np.arange(len(rows)), rows] = self._remainder(self.self_pts[rows] - x[:, None, :], self.self_w[rows])
         return out
 
     def load(self, tau=1.0):
