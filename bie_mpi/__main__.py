@@ -5,6 +5,7 @@ work; the verdict is broadcast, so on bad input every rank exits with status 2 a
 stderr, and no output file is made. Arguments the parser does not know (e.g. `-ksp_view`,
 `-bie_mat_type aij`) go to PETSc, after those in the case's `petsc_options`.
 An exception on any rank during the run prints one line and aborts all ranks (no hang).
+Exit status: 0 done, 2 bad input, 3 friction loop not converged (state written, converged = false).
 """
 import argparse
 import shlex
@@ -46,9 +47,13 @@ def main(argv=None):
 
     import petsc4py
     petsc4py.init([sys.argv[0]] + shlex.split(case["petsc_options"]) + petsc_args)
+    from .run import NotConverged, run
     try:
-        from .run import run
         run(case, comm)
+    except NotConverged as exc:  # raised on every rank after the file was written
+        if comm.rank == 0:
+            print(f"bie_mpi: error: {exc}", file=sys.stderr, flush=True)
+        return 3
     except Exception as exc:  # one line, then take every rank down: a lone failing rank must not hang the rest
         print(f"bie_mpi: error on rank {comm.rank}: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
         if comm.size > 1:

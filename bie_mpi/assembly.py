@@ -36,31 +36,41 @@ def embed_real(block):
 
 
 class DenseSystem:
-    """A distributed dense system A x = b: assembled once, factorised once, solved many times."""
+    """A distributed dense system (H + s I) x = b: assembled once, factorised once, solved many times.
 
-    def __init__(self, comm, n_el, dof_el, fill, real_problem):
-        """fill(lo, hi) returns the complex rows of elements lo..hi−1 (dof_el per element)."""
+    The rows of H this rank owns are kept (numpy) for products H y; PETSc holds H + s I for LU.
+    """
+
+    def __init__(self, comm, n_el, dof_el, fill, real_problem, shift=0.0):
+        """fill(lo, hi) returns the complex rows of elements lo..hi−1 (dof_el per element);
+        real_problem: those rows are real (static), so a real PETSc build needs no embedding."""
         self.comm = comm
-        self.embed = (not COMPLEX) and (not real_problem)
+        self.embed = (not COMPLEX) and not (real_problem and np.imag(shift) == 0)
         self.lo, self.hi = element_range(n_el, comm)
+        self.block = fill(self.lo, self.hi)
         scale = 2 if self.embed else 1
         nloc = (self.hi - self.lo) * dof_el * scale
         self.n = n_el * dof_el * scale
-        self.dof = dof_el * scale
+        shifted = self.block.copy() if shift else self.block
+        if shift:
+            rows = np.arange(self.block.shape[0])
+            shifted[rows, self.lo * dof_el + rows] += shift
+        if self.embed:
+            shifted = embed_real(shifted)
+        elif not COMPLEX:
+            shifted = shifted.real
         A = PETSc.Mat().createDense(((nloc, self.n), (nloc, self.n)), comm=comm)
         A.setUp()
-        block = fill(self.lo, self.hi)
-        if self.embed:
-            block = embed_real(block)
-        elif not COMPLEX:
-            block = block.real
-        arr = A.getDenseArray()
-        arr[:, :] = block
+        A.getDenseArray()[:, :] = shifted
         A.assemble()
         self.A = A
         self.ksp = None
 
-    def factor(self, options_prefix=""):
+    def multiply(self, y):
+        """H y (unshifted) for a complex y given in full on every rank; full result on every rank."""
+        return np.concatenate(self.comm.allgather(self.block @ y))
+
+    def factor(self):
         """Set up KSP (default: LU) and factorise; later solves are back-substitutions only."""
         opts = PETSc.Options()
         size = self.comm.size
@@ -85,6 +95,9 @@ class DenseSystem:
             pc.setFactorSolverType("petsc")
         ksp.setFromOptions()
         ksp.setUp()
+        if A is not self.A:  # the factorisation lives in the converted copy: free the dense original
+            self.A.destroy()
+            self.A = None
         self.factored = A
         self.ksp = ksp
         self.x, self.b = A.createVecs()
@@ -109,6 +122,6 @@ class DenseSystem:
         return x.astype(complex)
 
     def destroy(self):
-        for obj in (self.ksp, getattr(self, "factored", None), self.A):
+        for obj in (self.ksp, getattr(self, "factored", None), self.A, getattr(self, "x", None), getattr(self, "b", None)):
             if obj is not None:
                 obj.destroy()

@@ -29,8 +29,8 @@ SCHEMA = {
         "tau": (1.0, float, lambda v: v > 0, "the shear traction amplitude on the faces > 0 [Pa]"),
     },
     "mesh": {
-        "n_front": (64, int, lambda v: v >= 16 and v % 4 == 0, "elements along the whole front: a multiple of 4, >= 16"),
-        "band_rings": (6, int, lambda v: 2 <= v <= 64, "rings of equal width along the front, 2..64"),
+        "n_front": (256, int, lambda v: v >= 16 and v % 4 == 0, "elements along the whole front: a multiple of 4, >= 16"),
+        "band_rings": (4, int, lambda v: 2 <= v <= 64, "rings of equal width along the front, 2..64"),
         "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
     },
     "solver": {
@@ -44,7 +44,20 @@ SCHEMA = {
     "output": {
         "path": ("results/out.h5", str, lambda v: v.endswith((".h5", ".hdf5")), "a file name ending in .h5"),
     },
-    "contact": (None, type(None), lambda v: True, "null (frictional contact is not implemented yet)"),
+    # contact: null (faces free of each other) or a mapping with the keys of CONTACT below.
+    "contact": (None, type(None), lambda v: True, "null or a mapping with keys friction, normal_pressure, ..."),
+}
+
+# The contact section when the faces are pressed together and interact by Coulomb friction.
+CONTACT = {
+    "friction": (REQUIRED, float, lambda v: 0 <= v <= 100, "the friction coefficient k_tau in [0, 100]"),
+    "normal_pressure": (REQUIRED, float, lambda v: v > 0, "the constant pressure q_n pressing the faces > 0 [Pa]"),
+    "harmonics": (16, int, lambda v: 1 <= v <= 64, "odd harmonics retained (k = 1, 3, ..., 2n-1), 1..64"),
+    "tol": (1e-8, float, lambda v: 1e-14 <= v <= 1e-2, "constraint residual max|y - q|/g to stop at, 1e-14..1e-2"),
+    "max_iter": (3000, int, lambda v: 1 <= v <= 10 ** 6, "projection iterations at most, 1..1e6"),
+    "step": (1.0, float, lambda v: 1e-4 <= v <= 1e4, "Douglas-Rachford step gamma [mu/a per radian], 1e-4..1e4"),
+    "anderson": (5, int, lambda v: 0 <= v <= 50, "Anderson mixing memory (0 = plain iteration), 0..50"),
+    "report_every": (1, int, lambda v: v >= 1, "print the residual every n-th iteration, >= 1"),
 }
 
 
@@ -108,7 +121,9 @@ def validate(raw):
             raise CaseError(f"{sec}: unknown section{_suggest(sec, SCHEMA)}; allowed: {', '.join(SCHEMA)}")
     for sec, spec in SCHEMA.items():
         given = raw.get(sec)
-        if not isinstance(spec, dict):
+        if sec == "contact" and given is not None:
+            spec = CONTACT
+        elif not isinstance(spec, dict):
             value = spec[0] if sec not in raw else given
             case[sec] = _coerce(sec, value, *spec[1:])
             continue
@@ -145,7 +160,9 @@ def apply_override(raw, item):
     if len(parts) == 1:
         raw[parts[0]] = value
     elif len(parts) == 2:
-        sec = raw.setdefault(parts[0], {})
+        if raw.get(parts[0]) is None:
+            raw[parts[0]] = {}
+        sec = raw[parts[0]]
         if not isinstance(sec, dict):
             raise CaseError(f"--set {item!r}: {parts[0]} is not a section")
         sec[parts[1]] = value

@@ -1,15 +1,19 @@
-"""One case from the resolved case dict to the HDF5 file (no contact: one harmonic, seed curve 1).
+"""One case from the resolved case dict to the HDF5 file.
 
-The operator at ω = k2a·c2/a is assembled once (rows split over the ranks), factorised once, and
-solved for the uniform shear load; SIFs follow from Δu near the front. Internally μ = 1, a = 1,
-τ = 1; results are scaled back to SI units on output (Δu by τa/μ, K by τ√a).
+No contact (seed curve 1): one harmonic; the operator at ω = k2a·c2/a is assembled once (rows
+split over the ranks), factorised once and solved for the uniform shear load.
+Contact (seed §4): the faces pressed by q_n interact by Coulomb friction; odd harmonics
+k = 1, 3, … are each factorised once (harmonics.py) and rank 0 runs the projection loop
+(friction.py). Internally lengths are in a, tractions in τ, Δu in τa/μ; results are scaled back
+to SI units on output (Δu by τa/μ, tractions by τ, K by τ√a).
 """
 import time
 
 import numpy as np
 from petsc4py import PETSc
 
-from . import __version__, assembly, case as casemod, mesh as meshmod, output
+from . import __version__, assembly, case as casemod, friction, mesh as meshmod, output
+from .harmonics import HarmonicSet, odd_orders
 from .material import Material
 from .operator import Operator
 from .sif import FrontStations, even_extrapolate, static_sif
@@ -18,24 +22,72 @@ from .sif import FrontStations, even_extrapolate, static_sif
 STATIC_ZERO = 1e-9
 
 
+class NotConverged(RuntimeError):
+    """The projection loop stopped at max_iter; the last state was written with converged = false."""
+
+
 def log(comm, msg):
     if comm.rank == 0:
         print(f"bie_mpi: {msg}", flush=True)
 
 
-def solve_case(case, comm):
-    """Solve one no-contact case on `comm`; return the result groups (on every rank)."""
-    t_start = time.perf_counter()
-    mat = Material.from_case(case["material"])
-    a, b = case["crack"]["a"], case["crack"]["b"]
-    k2a, tau = case["load"]["k2a"], case["load"]["tau"]
-    sv = case["solver"]
-    mesh = meshmod.build(case)
-    op = Operator(mesh, k2a, mat.nu, kernel=sv["kernel"], near_factor=sv["near_factor"])
-    log(comm, f"{mesh.n} elements ({sv['symmetry']}), {2 * mesh.n} complex unknowns, k2a = {k2a:g}, "
-              f"{comm.size} rank(s), PETSc scalar {np.dtype(PETSc.ScalarType).name}")
+def _ratio(k, static):
+    """|K| / |K_static|, NaN where K_static = 0."""
+    s = np.abs(static)
+    out = np.full(np.shape(k), np.nan)
+    ok = s > STATIC_ZERO * max(s.max(), 1e-300)
+    out[..., ok] = np.abs(k[..., ok]) / s[ok]
+    return out
+
+
+class Setting:
+    """What both paths share: material, mesh, front stations and static references (every rank)."""
+
+    def __init__(self, case):
+        self.case = case
+        self.mat = Material.from_case(case["material"])
+        self.a, self.b = case["crack"]["a"], case["crack"]["b"]
+        self.k2a, self.tau = case["load"]["k2a"], case["load"]["tau"]
+        self.sv = case["solver"]
+        self.mesh = meshmod.build(case)
+        self.stations = FrontStations(self.mesh, self.sv["sif_rows"])
+        self.order = np.argsort(self.stations.beta)
+        self.beta = self.stations.beta[self.order]
+        self.static = [s for s in static_sif(self.beta, self.b / self.a, self.mat.nu)]
+
+    def operator(self, k=1):
+        return Operator(self.mesh, k * self.k2a, self.mat.nu, kernel=self.sv["kernel"],
+                        near_factor=self.sv["near_factor"])
+
+    def sif(self, du):
+        """Complex (K_II, K_III) at the sorted stations from Δu (..., N, 2)."""
+        k_ii, k_iii = self.stations.sif(du, self.mat.nu, self.sv["sif_method"])
+        return k_ii[..., self.order], k_iii[..., self.order]
+
+    def sif_group(self, r_ii, r_iii, data):
+        first = self.beta < np.pi / 2
+        attrs = {"KII_max_over_static_beta0": even_extrapolate(self.beta[first], r_ii[first], 0.0),
+                 "KIII_max_over_static_beta90": even_extrapolate(self.beta[first], r_iii[first], np.pi / 2),
+                 "method": self.sv["sif_method"], "rows": self.sv["sif_rows"]}
+        root_a = self.tau * np.sqrt(self.a)
+        data = {k: v * root_a if k.startswith("K") else v for k, v in data.items()}
+        data.update({"beta_deg": np.degrees(self.beta), "KII_static": self.static[0] * root_a,
+                     "KIII_static": self.static[1] * root_a, "KII_over_static": r_ii, "KIII_over_static": r_iii})
+        return data, attrs
+
+    def mesh_group(self):
+        m = self.mesh
+        return {"centroids": m.centroids * self.a, "areas": m.areas * self.a ** 2}, {"quarter": m.quarter}
+
+    @property
+    def du_scale(self):
+        return self.tau * self.a / self.mat.mu
+
+
+def _no_contact(st, comm):
+    op = st.operator()
     t0 = time.perf_counter()
-    system = assembly.DenseSystem(comm, mesh.n, 2, op.block, real_problem=(k2a == 0))
+    system = assembly.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=(st.k2a == 0))
     comm.Barrier()
     t1 = time.perf_counter()
     log(comm, f"assembled {system.n}x{system.n} in {t1 - t0:.2f} s")
@@ -46,54 +98,102 @@ def solve_case(case, comm):
     du = system.solve(op.load(1.0)).reshape(-1, 2)
     t3 = time.perf_counter()
     system.destroy()
+    k_ii, k_iii = st.sif(du)
+    groups = {"mesh": st.mesh_group(),
+              "solution": ({"du": du * st.du_scale}, {"omega": st.k2a * st.mat.c2 / st.a, "k2a": st.k2a}),
+              "sif": st.sif_group(_ratio(k_ii, st.static[0]), _ratio(k_iii, st.static[1]),
+                                  {"KII": k_ii, "KIII": k_iii})}
+    return groups, {"assembly": t1 - t0, "factorisation": t2 - t1, "solve": t3 - t2}
 
-    stations = FrontStations(mesh, sv["sif_rows"])
-    k_ii, k_iii = stations.sif(du, mat.nu, sv["sif_method"])
-    st_ii, st_iii = static_sif(stations.beta, b / a, mat.nu)
-    order = np.argsort(stations.beta)
-    beta, k_ii, k_iii, st_ii, st_iii = (v[order] for v in (stations.beta, k_ii, k_iii, st_ii, st_iii))
-    r_ii = _ratio(k_ii, st_ii)
-    r_iii = _ratio(k_iii, st_iii)
-    first = beta < np.pi / 2
-    sif_attrs = {
-        "KII_max_over_static_beta0": even_extrapolate(beta[first], r_ii[first], 0.0),
-        "KIII_max_over_static_beta90": even_extrapolate(beta[first], r_iii[first], np.pi / 2),
-        "method": sv["sif_method"],
-        "rows": sv["sif_rows"],
-    }
-    root_a = np.sqrt(a)
+
+def _contact(st, comm):
+    c = st.case["contact"]
+    g = c["friction"] * c["normal_pressure"] / st.tau
+    orders = odd_orders(c["harmonics"])
+    grid = friction.TimeGrid(orders)
+    log(comm, f"contact: g = k_tau q_n / tau = {g:.6g}, {len(orders)} odd harmonics (k <= {orders[-1]}), "
+              f"{grid.nt} time samples, step {c['step']:g}, Anderson memory {c['anderson']}")
+    t0 = time.perf_counter()
+    hset = HarmonicSet(comm, st.operator, st.mesh.n, orders, c["step"] * grid.rate,
+                       log=lambda m: print(f"bie_mpi: {m}", flush=True))
+    t1 = time.perf_counter()
+    state = friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: log(comm, m))
+    t2 = time.perf_counter()
+    timing = {"assembly": hset.timing["assembly"], "factorisation": hset.timing["factorisation"],
+              "setup": t1 - t0, "solve": t2 - t1, "iteration": (t2 - t1) / max(1, state["iterations"] if state else 1)}
+    hset.destroy()
+    if comm.rank != 0:
+        return None, timing
+    du_hat = state["du_hat"]
+    k_hat = st.sif(du_hat)                                     # each (K, M), complex
+    k_t = [grid.to_samples(kh) for kh in k_hat]               # (Nt, M)
+    k_max = [np.abs(kt).max(axis=0) for kt in k_t]            # the solution is defined at the samples
+    energy = friction.energy_balance(grid, st.mesh.areas, state, g)
+    omega = st.k2a * st.mat.c2 / st.a
+    t_s = grid.theta / omega if omega > 0 else grid.theta
+    slip = grid.to_samples(du_hat)
     groups = {
-        "mesh": ({"centroids": mesh.centroids * a, "areas": mesh.areas * a * a}, {"quarter": mesh.quarter}),
-        "solution": ({"du": du * tau * a / mat.mu}, {"omega": k2a * mat.c2 / a, "k2a": k2a}),
-        "sif": ({"beta_deg": np.degrees(beta), "KII": k_ii * tau * root_a, "KIII": k_iii * tau * root_a,
-                 "KII_static": st_ii * tau * root_a, "KIII_static": st_iii * tau * root_a,
-                 "KII_over_static": r_ii, "KIII_over_static": r_iii}, sif_attrs),
+        "mesh": st.mesh_group(),
+        "solution": ({"du_hat": du_hat * st.du_scale, "orders": orders},
+                     {"omega": omega, "k2a": st.k2a, "g_over_tau": g}),
+        "time": ({"t": t_s, "theta": grid.theta, "slip": slip * st.du_scale, "traction": state["q"] * st.tau,
+                  "slip_over_static_centre": slip / _centre_static_du(st)},
+                 {"unit_t": "s" if omega > 0 else "rad (k2a = 0: quasi-static, time is the load phase)"}),
+        "sif": st.sif_group(_ratio(k_max[0], st.static[0]), _ratio(k_max[1], st.static[1]),
+                            {"KII_hat": k_hat[0], "KIII_hat": k_hat[1], "KII_t": k_t[0], "KIII_t": k_t[1]}),
+        "convergence": ({"history": state["history"]},
+                        {"iterations": state["iterations"], "converged": state["converged"],
+                         "residual": state["history"][-1], "tol": c["tol"]}),
+        "energy": ({}, energy),
     }
-    t_end = time.perf_counter()
-    timing = {"assembly": t1 - t0, "factorisation": t2 - t1, "solve": t3 - t2, "total": t_end - t_start}
+    log(comm, f"friction loop: {state['iterations']} iterations, residual {state['history'][-1]:.3e}, "
+              f"{'converged' if state['converged'] else 'NOT converged'}; energy in {energy['work_in']:.6g} = "
+              f"dissipated {energy['dissipation']:.6g} + radiated {energy['radiated']:.6g} "
+              f"+ numerical {energy['numerical']:.3g}")
+    return groups, timing
+
+
+def _centre_static_du(st):
+    """Static Δu1 at the centre (units τa/μ): the scale of the normalised slip maps (seed Fig. 2)."""
+    nu, k2 = st.mat.nu, 1.0 - (st.b / st.a) ** 2
+    if k2 < 1e-14:
+        return 8 * (1 - nu) / (np.pi * (2 - nu))
+    from scipy.special import ellipe, ellipk
+    aspect = st.b / st.a
+    return 2 * (1 - nu) * aspect * k2 / ((k2 - nu) * ellipe(k2) + nu * aspect ** 2 * ellipk(k2))
+
+
+def solve_case(case, comm):
+    """Solve one case on `comm`; return the result groups on rank 0 (None elsewhere)."""
+    t_start = time.perf_counter()
+    st = Setting(case)
+    log(comm, f"{st.mesh.n} elements ({st.sv['symmetry']}), {2 * st.mesh.n} complex unknowns per harmonic, "
+              f"k2a = {st.k2a:g}, {comm.size} rank(s), PETSc scalar {np.dtype(PETSc.ScalarType).name}")
+    run = _no_contact if case["contact"] is None else _contact
+    groups, timing = run(st, comm)
+    timing["total"] = time.perf_counter() - t_start
+    if comm.rank != 0:
+        return None
     groups["timing"] = ({}, timing)
-    log(comm, f"K_II/K_st(β=0) = {sif_attrs['KII_max_over_static_beta0']:.6f}, "
-              f"K_III/K_st(β=90°) = {sif_attrs['KIII_max_over_static_beta90']:.6f}; total {timing['total']:.2f} s")
+    a = groups["sif"][1]
+    log(comm, f"K_II/K_st(β=0) = {a['KII_max_over_static_beta0']:.6f}, "
+              f"K_III/K_st(β=90°) = {a['KIII_max_over_static_beta90']:.6f}; total {timing['total']:.2f} s")
     return groups
 
 
-def _ratio(k, static):
-    """max over the period |Re(K e^{iωt})| / |K_static| = |K|/|K_static|; NaN where K_static = 0."""
-    s = np.abs(static)
-    out = np.full(k.shape, np.nan)
-    ok = s > STATIC_ZERO * max(s.max(), 1e-300)
-    out[ok] = np.abs(k[ok]) / s[ok]
-    return out
-
-
 def run(case, comm):
-    """Solve and write the output file on rank 0."""
+    """Solve and write the output file on rank 0; raise NotConverged (every rank) after writing it."""
     groups = solve_case(case, comm)
+    converged = True
     if comm.rank == 0:
+        converged = bool(groups.get("convergence", ({}, {"converged": True}))[1]["converged"])
         attrs = {"bie_mpi_version": __version__, "case": casemod.dump(case),
                  "petsc_version": "%d.%d.%d" % PETSc.Sys.getVersion(),
                  "scalar_type": np.dtype(PETSc.ScalarType).name, "mpi_size": comm.size}
         output.write(case["output"]["path"], attrs, groups)
         log(comm, f"wrote {case['output']['path']}")
-    comm.Barrier()
+    if not comm.bcast(converged, root=0):
+        raise NotConverged(f"the friction loop did not reach contact.tol = {case['contact']['tol']:g} in "
+                           f"contact.max_iter = {case['contact']['max_iter']} iterations; last state written "
+                           f"with converged = false to {case['output']['path']}")
     return groups

@@ -43,7 +43,7 @@ def static_sif(beta, aspect, nu, tau=1.0):
 def _fit_sqrt(d, u):
     """c in u ≈ c √d (least squares): (S,) from d, u of shape (S, m)."""
     s = np.sqrt(d)
-    return np.sum(s * u, axis=1) / np.sum(s * s, axis=1)
+    return np.sum(s * u, axis=-1) / np.sum(s * s, axis=-1)
 
 
 @lru_cache(maxsize=None)
@@ -68,10 +68,10 @@ def _fit_tip(d, u):
     m = d.shape[1]
     rows = u / np.sqrt(d) / np.array(tip_factors(m))
     if m == 1:
-        return rows[:, 0]
+        return rows[..., 0]
     dm = d - d.mean(axis=1, keepdims=True)
-    slope = np.sum(dm * rows, axis=1) / np.sum(dm * dm, axis=1)
-    return rows.mean(axis=1) - slope * d.mean(axis=1)
+    slope = np.sum(dm * rows, axis=-1) / np.sum(dm * dm, axis=-1)
+    return rows.mean(axis=-1) - slope * d.mean(axis=1)
 
 
 class FrontStations:
@@ -95,12 +95,12 @@ class FrontStations:
         self.quarter = mesh.quarter
 
     def sif(self, du, nu, method="tip"):
-        """Complex (K_II, K_III) at the stations from complex Δu (N, 2) (units τ√a)."""
-        u = du[self.index]                      # (S, m, 2)
-        un = np.sum(u * self.n, axis=2)
+        """Complex (K_II, K_III) at the stations from complex Δu (..., N, 2) (units τ√a); linear in Δu."""
+        u = np.take(du, self.index, axis=-2)   # (..., S, m, 2)
+        un = np.sum(u * self.n, axis=-1)
         ut = u[..., 1] * self.n[..., 0] - u[..., 0] * self.n[..., 1]  # Δu·t, t = (−n2, n1)
         if method == "front":
-            cn, ct = un[:, 0] / np.sqrt(self.d[:, 0]), ut[:, 0] / np.sqrt(self.d[:, 0])
+            cn, ct = un[..., 0] / np.sqrt(self.d[:, 0]), ut[..., 0] / np.sqrt(self.d[:, 0])
         elif method == "sqrt":
             cn, ct = _fit_sqrt(self.d, un), _fit_sqrt(self.d, ut)
         elif method == "tip":

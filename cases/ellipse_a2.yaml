@@ -4,7 +4,7 @@ material: {E: 200.0e9, nu: 0.25, rho: 7800.0}
 crack: {a: 1.0, b: 0.5}
 load: {k2a: 1.0, tau: 1.0}
 contact: null
-mesh: {n_front: 176, band_rings: 4, front_ratio: 1.0}
+mesh: {n_front: 256, band_rings: 4, front_ratio: 1.0}
 solver: {symmetry: quarter, sif_method: tip, sif_rows: 4}
 petsc_options: ""
 output: {path: results/ellipse_a2.h5}

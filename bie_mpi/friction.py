@@ -1,0 +1,153 @@
+"""Coulomb friction of the crack faces by harmonic balance: time samples ↔ harmonics, the
+projection on the friction disk, and the Douglas–Rachford iteration (rank 0 runs it).
+
+Units: tractions in τ (the load amplitude), lengths in a, Δu in τa/μ, time as the phase θ = ωt;
+the load is p*(θ) = Re(e^{iθ}) e1 and g = kτ q_n / τ is the friction strength relative to τ: the
+only friction parameter the normalised SIFs depend on (q_n enters only through kτ q_n).
+
+Fourier convention (seed eqs. 4–7 with odd orders only): f(θ) = Re Σ_k f̂_k e^{ikθ}, k = 1, 3, …,
+2K−1, sampled at θ_j = 2πj/Nt with Nt = 4K; f̂_k = (2/Nt) Σ_j f(θ_j) e^{−ikθ_j}. With Nt = 4K the
+odd-harmonic signals and the samples correspond one to one (no aliasing, no locking of the
+sampled problem), and products of two signals average exactly over the samples.
+
+Friction law (seed eq. 3) at every element and sample, D = {|q| ≤ g}, in incremental form:
+    q_j = P_D(q_j − γ v_j),   v_j = (Δu_j − Δu_{j−1}) / Δθ
+(stick: Δu_j = Δu_{j−1}, |q_j| ≤ g; slip: |q_j| = g, v_j = −λ q_j, λ ≥ 0). The backward difference
+is the return-mapping discretisation of the rate-independent law: a stick interval then holds Δu
+exactly constant at the samples. The spectral rate ik Δû_k at the samples does not (an odd
+trigonometric sum with zero slope at every stick sample still wiggles: the quasi-static plateau
+overshot 1 − g/τ by 3.5 % with 8 harmonics), while the return mapping reproduces the Jenkins
+hysteresis at the samples exactly. In harmonics the difference is v̂_k = λ_k Δû_k with
+λ_k = (1 − e^{−ikΔθ})/Δθ → ik as Δθ → 0, Re λ_k ≥ 0.
+With the BIE per harmonic H_k Δû_k = p̂*_k + q̂_k and A(q) = v(q), the law is 0 ∈ A(q) + N_D(q),
+A monotone (Re λ_k ≥ 0 and radiation ≥ 0). Douglas–Rachford on z:
+    q = P_D(z);  y = J_γA(2q − z);  z ← z + y − q,
+where J_γA needs, per harmonic, Δû_k = (H_k + γλ_k)⁻¹ (r̂_k + p̂*_k) and ŷ_k = H_k Δû_k − p̂*_k
+(factorised once: harmonics.py). The fixed-point map is accelerated by Anderson mixing with a
+restart when the residual grows. Residual: max over elements and samples of |y − q| / g.
+"""
+import numpy as np
+
+# Anderson restarts its history when the residual exceeds this factor times the best so far.
+ANDERSON_RESTART = 10.0
+
+
+class TimeGrid:
+    """Samples θ_j = 2πj/Nt, Nt = 4K, for the odd orders k = 1, 3, …, 2K − 1."""
+
+    def __init__(self, orders):
+        self.orders = np.asarray(orders)
+        self.nt = 4 * len(self.orders)
+        self.theta = 2 * np.pi * np.arange(self.nt) / self.nt
+        self.E = np.exp(1j * np.outer(self.theta, self.orders))
+        dtheta = 2 * np.pi / self.nt
+        self.rate = (1.0 - np.exp(-1j * self.orders * dtheta)) / dtheta  # λ_k: backward difference
+
+    def to_samples(self, c):
+        """f(θ_j) = Re Σ_k ĉ_k e^{ikθ_j}: (K, ...) → (Nt, ...)."""
+        return np.tensordot(self.E, c, axes=1).real
+
+    def to_harmonics(self, f):
+        """ĉ_k = (2/Nt) Σ_j f(θ_j) e^{−ikθ_j}: (Nt, ...) → (K, ...)."""
+        return (2.0 / self.nt) * np.tensordot(self.E.conj().T, f, axes=1)
+
+
+def project_disk(z, g):
+    """Radial return onto |q| ≤ g for samples (..., 2): q = z · min(1, g/|z|)."""
+    norm = np.linalg.norm(z, axis=-1, keepdims=True)
+    return z * np.minimum(1.0, g / np.maximum(norm, 1e-300))
+
+
+class Anderson:
+    """Anderson mixing (type II) of a fixed-point map z ↦ z + f(z), memory m (0 = plain iteration)."""
+
+    def __init__(self, m):
+        self.m, self.dz, self.df = m, [], []
+        self.last = None
+
+    def step(self, z, f):
+        if self.m == 0:
+            return z + f
+        if self.last is not None:
+            self.dz.append(z - self.last[0])
+            self.df.append(f - self.last[1])
+            if len(self.dz) > self.m:
+                self.dz.pop(0)
+                self.df.pop(0)
+        self.last = (z, f)
+        if not self.df:
+            return z + f
+        F = np.stack([d.ravel() for d in self.df], axis=1)
+        Z = np.stack([d.ravel() for d in self.dz], axis=1)
+        c = np.linalg.lstsq(F, f.ravel(), rcond=None)[0]
+        return (z.ravel() + f.ravel() - (Z + F) @ c).reshape(z.shape)
+
+    def restart(self):
+        self.dz, self.df, self.last = [], [], None
+
+
+def solve(hset, grid, n_el, g, opts, comm, log):
+    """Douglas–Rachford/Anderson loop; rank 0 computes, all ranks take part in `hset.apply`.
+
+    Returns on rank 0 a dict: du_hat (K, N, 2), q (Nt, N, 2), y (Nt, N, 2), history, converged.
+    """
+    K = len(grid.orders)
+    p_hat = np.zeros((K, n_el, 2), dtype=complex)
+    p_hat[0, :, 0] = 1.0                                    # p*(θ) = Re e^{iθ} e1
+    state = None
+    if comm.rank == 0:
+        z = -grid.to_samples(p_hat)                         # start from full stick: q = −p*
+        acc = Anderson(opts["anderson"])
+        history, best = [], np.inf
+    converged = False
+    for it in range(1, opts["max_iter"] + 1):
+        rhs = None
+        if comm.rank == 0:
+            q = project_disk(z, g)
+            rhs = (grid.to_harmonics(2 * q - z) + p_hat).reshape(K, -1)
+        du_hat, h_du = hset.apply(rhs)
+        stop = None
+        if comm.rank == 0:
+            y = grid.to_samples(h_du.reshape(K, n_el, 2) - p_hat)
+            f = y - q
+            res = float(np.max(np.linalg.norm(f, axis=-1)) / g)
+            history.append(res)
+            if it % opts["report_every"] == 0 or res < opts["tol"]:
+                log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")
+            state = {"du_hat": du_hat.reshape(K, n_el, 2), "q": q, "y": y, "history": np.array(history)}
+            converged = res < opts["tol"]
+            if res > ANDERSON_RESTART * best:
+                acc.restart()
+            best = min(best, res)
+            z = acc.step(z, f)
+            stop = converged
+        if comm.bcast(stop, root=0):
+            break
+    converged = comm.bcast(converged, root=0)
+    if comm.rank == 0:
+        state["converged"] = converged
+        state["iterations"] = len(state["history"])
+    return state
+
+
+def energy_balance(grid, areas, state, g):
+    """Per period (θ over 2π), area-weighted sums over the solved elements:
+
+    work_in = Σ_j Σ A p*_j·v_j Δθ,  dissipation = −Σ_j Σ A q_j·v_j Δθ (= g Σ_j Σ A |v_j| Δθ by the law),
+    radiated = π Σ_k Re(conj(ŝ_k)·ik Δû_k)  with ŝ_k = H_k Δû_k (the operator's traction: physical,
+    ≥ 0), numerical = π Σ_k Re(conj(ŝ_k)·(λ_k − ik) Δû_k) (the backward difference's damping, O(Δθ)).
+    work_in = dissipation + radiated + numerical holds up to the residual y − q.
+    """
+    p_hat = np.zeros_like(state["du_hat"])
+    p_hat[0, :, 0] = 1.0
+    k = grid.orders[:, None, None]
+    v = grid.to_samples(grid.rate[:, None, None] * state["du_hat"])
+    dtheta = 2 * np.pi / grid.nt
+    w = areas[None, :, None]
+    s_hat = grid.to_harmonics(state["y"]) + p_hat
+    power = lambda factor: float(np.pi * np.sum(np.real(np.conj(s_hat) * factor * state["du_hat"]) * w))
+    return {"work_in": float(np.sum(grid.to_samples(p_hat) * v * w) * dtheta),
+            "dissipation": float(-np.sum(state["q"] * v * w) * dtheta),
+            "g_abs_slip_rate": float(g * np.sum(np.linalg.norm(v, axis=-1) * areas[None, :]) * dtheta),
+            "radiated": power(1j * k),
+            "numerical": power(grid.rate[:, None, None] - 1j * k)}
