@@ -38,9 +38,9 @@ class TimeGrid:
     def __init__(self, orders):
         self.orders = np.asarray(orders)
         self.nt = 4 * len(self.orders)
-        self.theta = 2 * np.pi * np.arange(self.nt) / self.nt
-        self.E = np.exp(1j * np.outer(self.theta, self.orders))
         dtheta = 2 * np.pi / self.nt
+        self.theta = dtheta * np.arange(self.nt)
+        self.E = np.exp(1j * np.outer(self.theta, self.orders))
         self.rate = (1.0 - np.exp(-1j * self.orders * dtheta)) / dtheta  # λ_k: backward difference
 
     def to_samples(self, c):

@@ -23,36 +23,62 @@ def odd_orders(count):
     return np.arange(1, 2 * count, 2)
 
 
-class HarmonicSet:
-    """The factorised systems S_k of this rank's group; `apply` runs them all (collective)."""
+class ImpedanceSystem:
+    """An unresolved harmonic: H_k → Z I, the local plane-wave impedance (Operator.impedance), so
+    S_k = (Z + shift) I is diagonal: no assembly, no factorisation."""
 
-    def __init__(self, comm, operator_for, n_el, orders, shifts, log=None):
+    def __init__(self, impedance, shift):
+        self.z, self.s = impedance, shift
+
+    def solve(self, rhs):
+        return rhs / (self.z + self.s)
+
+    def multiply(self, y):
+        return self.z * y
+
+    def destroy(self):
+        pass
+
+
+class HarmonicSet:
+    """The systems S_k: assembled and factorised on this rank's group; `apply` runs them all (collective).
+
+    A harmonic whose shear wavelength spans fewer than `min_ppw` element sizes is not resolved by
+    the mesh (its collocation operator is then not even passive); it takes the impedance closure
+    H_k → i k·k2a/2 (ImpedanceSystem), exact for wavelengths much shorter than the crack, on rank 0.
+    """
+
+    def __init__(self, comm, operator_for, n_el, orders, shifts, min_ppw, log=None):
         """operator_for(k) → Operator at frequency k·ω (physics side; built lazily per owned harmonic);
         shifts[j] = γ λ_k added to the diagonal of harmonic j."""
-        self.comm, self.orders, self.n_el = comm, list(orders), n_el
-        groups = min(comm.size, len(self.orders))
+        self.comm, self.orders, self.n_el = comm, [int(k) for k in orders], n_el
+        ops = {j: operator_for(k) for j, k in enumerate(self.orders)}
+        self.resolved = [j for j in ops if ops[j].points_per_wavelength() >= min_ppw]
+        self.closure = {j: ImpedanceSystem(ops[j].impedance(), complex(shifts[j])) for j in ops if j not in self.resolved}
+        groups = max(1, min(comm.size, len(self.resolved)))
         self.color = comm.rank % groups
         self.group = comm.Split(self.color, comm.rank)
-        self.mine = [j for j in range(len(self.orders)) if j % groups == self.color]
+        self.mine = [j for n, j in enumerate(self.resolved) if n % groups == self.color]
         self.systems = {}
         self.timing = {"assembly": 0.0, "factorisation": 0.0}
         cache = {}
         for j in self.mine:
-            k = int(self.orders[j])
-            op = operator_for(k)
-            key = op.k2a
-            if key not in cache:
-                cache = {key: _rows_cache(op)}  # keep one block: consecutive harmonics rarely share
-            fill = cache[key]
+            op = ops[j]
+            if op.k2a not in cache:
+                cache = {op.k2a: _rows_cache(op)}  # keep one block: only k2a = 0 repeats it
             t0 = time.perf_counter()
-            sys_ = DenseSystem(self.group, n_el, 2, fill, real_problem=(op.k2a == 0), shift=complex(shifts[j]))
+            sys_ = DenseSystem(self.group, n_el, 2, cache[op.k2a], real_problem=(op.k2a == 0), shift=complex(shifts[j]))
             t1 = time.perf_counter()
             sys_.factor()
             self.timing["assembly"] += t1 - t0
             self.timing["factorisation"] += time.perf_counter() - t1
             self.systems[j] = sys_
             if log and self.group.rank == 0:
-                log(f"harmonic k = {k}: assembled and factorised (group {self.color})")
+                log(f"harmonic k = {self.orders[j]}: assembled and factorised on group {self.color} "
+                    f"({op.points_per_wavelength():.1f} elements per wavelength)")
+        if log and comm.rank == 0 and self.closure:
+            log(f"harmonics k = {', '.join(str(self.orders[j]) for j in self.closure)}: fewer than {min_ppw:g} "
+                f"elements per wavelength, impedance closure")
         comm.Barrier()
 
     def apply(self, rhs):
@@ -67,6 +93,9 @@ class HarmonicSet:
         parts = self.comm.gather(part if self.group.rank == 0 else {}, root=0)
         if self.comm.rank != 0:
             return None, None
+        for j, sys_ in self.closure.items():
+            y = sys_.solve(rhs[j])
+            parts.append({j: (y, sys_.multiply(y))})
         y = np.empty_like(rhs)
         hy = np.empty_like(rhs)
         for p in parts:

@@ -110,6 +110,16 @@ class Operator:
             out[np.arange(len(rows)), rows] = self._remainder(self.self_pts[rows] - x[:, None, :], self.self_w[rows])
         return out
 
+    def points_per_wavelength(self):
+        """Shear wavelengths 2π/k2 per element size √(max area) (∞ when static)."""
+        return np.inf if self.k2a == 0 else 2 * np.pi / (self.k2a * np.sqrt(self.mesh.areas.max()))
+
+    def impedance(self):
+        """High-frequency limit of the operator, H → (μω/(2c2)) ∂/∂(ωt) = i k2a/2 per unit Δu (units μ/a):
+        each face radiates a plane S-wave, traction μ/c2 · u̇ with u = ±Δu/2 (checked against H
+        applied to a uniform slip: i·k2a/2 plus edge diffraction)."""
+        return 0.5j * self.k2a
+
     def load(self, tau=1.0):
         """Right-hand side for a uniform face traction τ along x1 (units of μ): (2N,), p1 = τ, p2 = 0."""
         rhs = np.zeros((self.mesh.n, 2), dtype=complex)

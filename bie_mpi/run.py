@@ -114,7 +114,7 @@ def _contact(st, comm):
     log(comm, f"contact: g = k_tau q_n / tau = {g:.6g}, {len(orders)} odd harmonics (k <= {orders[-1]}), "
               f"{grid.nt} time samples, step {c['step']:g}, Anderson memory {c['anderson']}")
     t0 = time.perf_counter()
-    hset = HarmonicSet(comm, st.operator, st.mesh.n, orders, c["step"] * grid.rate,
+    hset = HarmonicSet(comm, st.operator, st.mesh.n, orders, c["step"] * grid.rate, c["min_ppw"],
                        log=lambda m: print(f"bie_mpi: {m}", flush=True))
     t1 = time.perf_counter()
     state = friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: log(comm, m))

@@ -140,10 +140,17 @@ def test_wrong_type(sec, key, value, typ):
     assert msg.startswith(f"{sec}.{key} = {value!r}: must be {typ}")
 
 
-def test_contact_must_be_null():
+def test_contact_null_or_absent_is_none():
     raw = minimal()
-    raw["contact"] = {"friction": 0.3}
-    assert err(raw).startswith("contact = ")
+    assert validate(raw)["contact"] is None
+    raw["contact"] = None
+    assert validate(raw)["contact"] is None
+
+
+def test_contact_not_a_mapping():
+    raw = minimal()
+    raw["contact"] = 3
+    assert err(raw).startswith("contact = 3: must be")
 
 
 # --- ranges ------------------------------------------------------------------------------------

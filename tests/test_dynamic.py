@@ -1,0 +1,142 @@
+"""Dynamic penny (normal SV incidence, no contact): reference values, smoothness and convergence of
+|K|/K_static in k2a, and the kernel choice (in-process solves on COMM_SELF)."""
+import numpy as np
+import pytest
+import yaml
+from scipy.interpolate import CubicSpline
+
+import bie_mpi  # noqa: F401
+import petsc4py
+
+petsc4py.init([])
+from mpi4py import MPI  # noqa: E402
+
+from bie_mpi import case as casemod  # noqa: E402
+from bie_mpi.run import solve_case  # noqa: E402
+from mpi_util import REPO_ROOT  # noqa: E402
+
+# The issue's tolerance against the independent semi-analytical values (README table).
+REF_TOL = 0.01
+REFERENCE = {1.0: (1.1426, 1.1371), 2.0: (1.2356, 1.1795)}   # k2a: (|K_II|/K_st, |K_III|/K_st)
+# README: for the penny the ratio does not depend on θ. Spread of the station ratios on the default
+# mesh at k2a = 1, 2 (measured: see test); bound 1 %, the same as the reference tolerance.
+THETA_SPREAD_TOL = 0.01
+# Curve k2a = 0, 0.5, ..., 6 on n_front = 96.
+K2A = np.arange(0.0, 6.0 + 1e-9, 0.5)
+# Second differences |f[i−1] − 2f[i] + f[i+1]| relative to |f[i]|: measured max 0.274 (K_II) and 0.274
+# (K_III) on n_front 64, 96 and 160 alike (the curvature is physical: the peak near k2a = 1.5 and the
+# dip near 3.5), so a spurious spike of a few % on one mesh would push it over 0.35.
+SECOND_DIFF_TOL = 0.35
+# Stronger smoothness check: a cubic spline through the 0.5-step samples must predict independently
+# solved midpoints k2a = 0.25, ..., 5.75; measured worst 0.56 % (K_II), 0.89 % (K_III); bound 2 %.
+MIDPOINT_TOL = 0.02
+# n_front 96 vs 160, every k2a: measured worst 1.1 % (K_II, k2a = 6) and 2.4 % (K_III, k2a = 5):
+# the error grows with k2a (fewer elements per wavelength). Bound 3 %.
+REFINE_TOL = 0.03
+# The brief's bound for hybrid vs closed-form kernel at k2a = 3, relative to max |K|.
+KERNEL_CLOSED_TOL = 1e-8
+# hybrid vs pure series at k2a = 3 (they share the series below SWITCH = 2.5): measured 1.3e-12.
+KERNEL_SERIES_TOL = 1e-10
+
+_cache = {}
+
+
+def solve(n_front, k2a, **solver):
+    key = (n_front, float(k2a), tuple(sorted(solver.items())))
+    if key not in _cache:
+        raw = yaml.safe_load((REPO_ROOT / "cases" / "penny.yaml").read_text())
+        raw["mesh"]["n_front"] = n_front
+        raw["load"]["k2a"] = float(k2a)
+        raw["solver"].update(solver)
+        _cache[key] = solve_case(casemod.validate(raw), MPI.COMM_SELF)
+    return _cache[key]
+
+
+def ratios(groups):
+    a = groups["sif"][1]
+    return np.array([a["KII_max_over_static_beta0"], a["KIII_max_over_static_beta90"]])
+
+
+def curve(n_front, ks=K2A):
+    return np.array([ratios(solve(n_front, k)) for k in ks])
+
+
+# --- reference values on the default mesh ------------------------------------------------------
+
+@pytest.mark.parametrize("k2a", sorted(REFERENCE))
+def test_default_mesh_reference_values(k2a):
+    raw = yaml.safe_load((REPO_ROOT / "cases" / "penny.yaml").read_text())
+    nf = raw["mesh"]["n_front"]
+    assert nf == 256
+    r = ratios(solve(nf, k2a))
+    ref = np.array(REFERENCE[k2a])
+    err = r / ref - 1
+    assert abs(err[0]) < REF_TOL, f"|K_II|/K_st = {r[0]:.5f} vs {ref[0]} ({err[0]:+.3%})"
+    assert abs(err[1]) < REF_TOL, f"|K_III|/K_st = {r[1]:.5f} vs {ref[1]} ({err[1]:+.3%})"
+
+
+@pytest.mark.parametrize("k2a", sorted(REFERENCE))
+def test_default_mesh_ratio_independent_of_theta(k2a):
+    ds, attrs = solve(256, k2a)["sif"]
+    for key, attr in (("KII_over_static", "KII_max_over_static_beta0"),
+                      ("KIII_over_static", "KIII_max_over_static_beta90")):
+        r = ds[key]
+        assert np.all(np.isfinite(r))
+        assert (r.max() - r.min()) / attrs[attr] < THETA_SPREAD_TOL, (key, r.min(), r.max())
+
+
+def test_dynamic_solution_is_complex():
+    g = solve(96, 1.0)
+    du = g["solution"][0]["du"]
+    assert np.abs(du.imag).max() > 1e-3 * np.abs(du.real).max()
+    assert g["solution"][1]["k2a"] == 1.0
+    assert g["solution"][1]["omega"] == pytest.approx(1.0 * np.sqrt(80e9 / 7800.0))
+
+
+# --- the curve in k2a --------------------------------------------------------------------------
+
+def test_curve_starts_at_static_and_is_smooth():
+    c = curve(96)
+    assert np.all(np.isfinite(c)) and np.all(c > 0)
+    # k2a = 0 is the static solution: the ratio is the static SIF error (< 1 %)
+    assert np.all(np.abs(c[0] - 1) < REF_TOL)
+    d2 = np.abs(c[2:] - 2 * c[1:-1] + c[:-2]) / np.abs(c[1:-1])
+    assert d2.max() < SECOND_DIFF_TOL, d2.max(axis=0)
+
+
+def test_curve_midpoints_follow_spline():
+    c = curve(96)
+    mid = K2A[:-1] + 0.25
+    m = curve(96, mid)
+    pred = CubicSpline(K2A, c, axis=0)(mid)
+    rel = np.abs(pred - m) / np.abs(m)
+    assert rel.max() < MIDPOINT_TOL, rel.max(axis=0)
+
+
+def test_curve_converges_under_refinement():
+    c64, c96, c160 = curve(64), curve(96), curve(160)
+    rel = np.abs(c160 - c96) / np.abs(c160)
+    assert rel.max() < REFINE_TOL, rel.max(axis=0)
+    d_coarse = np.abs(c96 - c64).mean(axis=0)
+    d_fine = np.abs(c160 - c96).mean(axis=0)
+    assert np.all(d_fine < d_coarse), (d_coarse, d_fine)
+
+
+# --- kernel choice -----------------------------------------------------------------------------
+
+def _kernel_diff(nf, kernel):
+    a = solve(nf, 3.0, kernel="hybrid")["sif"][0]
+    b = solve(nf, 3.0, kernel=kernel)["sif"][0]
+    return max(np.abs(a[q] - b[q]).max() / np.abs(a[q]).max() for q in ("KII", "KIII"))
+
+
+@pytest.mark.parametrize("nf", [64, 128])
+def test_kernel_hybrid_vs_closed(nf):
+    diff = _kernel_diff(nf, "closed")
+    assert diff < KERNEL_CLOSED_TOL, f"hybrid vs closed: {diff:.3g} relative to max |K|"
+
+
+@pytest.mark.parametrize("nf", [64, 128])
+def test_kernel_hybrid_vs_series(nf):
+    diff = _kernel_diff(nf, "series")
+    assert diff < KERNEL_SERIES_TOL, f"hybrid vs series: {diff:.3g} relative to max |K|"
