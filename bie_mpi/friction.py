@@ -18,7 +18,11 @@ exactly constant at the samples. The spectral rate ik Δû_k at the samples does
 trigonometric sum with zero slope at every stick sample still wiggles: the quasi-static plateau
 overshot 1 − g/τ by 3.5 % with 8 harmonics), while the return mapping reproduces the Jenkins
 hysteresis at the samples exactly. In harmonics the difference is v̂_k = λ_k Δû_k with
-λ_k = (1 − e^{−ikΔθ})/Δθ → ik as Δθ → 0, Re λ_k ≥ 0.
+λ_k = (1 − e^{−ikΔθ})/Δθ → ik as Δθ → 0, Re λ_k ≥ 0. Measured alternatives (penny, k2a = 1,
+g = 0.3): the centred difference with tractions at mid-steps converges as fast in K dynamically
+but misses the quasi-static plateau by 6 %; BDF2 overshoots it by 1.4 % (9.6 % at g = 0.9). The
+backward difference's dynamic error falls about 4× per doubling of K (−1.5 %, −0.37 %, −0.13 %
+for K = 8, 16, 32 against the K → ∞ value).
 With the BIE per harmonic H_k Δû_k = p̂*_k + q̂_k and A(q) = v(q), the law is 0 ∈ A(q) + N_D(q),
 A monotone (Re λ_k ≥ 0 and radiation ≥ 0). Douglas–Rachford on z:
     q = P_D(z);  y = J_γA(2q − z);  z ← z + y − q,

@@ -15,12 +15,14 @@ from bie_mpi import case as casemod  # noqa: E402
 from bie_mpi.run import solve_case  # noqa: E402
 from mpi_util import REPO_ROOT  # noqa: E402
 
-# The tolerance against the independent semi-analytical values (README table).
+# The tolerance against the independent semi-analytical values (README table); measured on the
+# default mesh: K_II −0.14 % / −0.34 %, K_III +0.37 % / +0.20 % at k2a = 1 / 2.
 REF_TOL = 0.01
 REFERENCE = {1.0: (1.1426, 1.1371), 2.0: (1.2356, 1.1795)}   # k2a: (|K_II|/K_st, |K_III|/K_st)
-# README: for the penny the ratio does not depend on θ. Spread of the station ratios on the default
-# mesh at k2a = 1, 2 (measured: see test); bound 1 %, the same as the reference tolerance.
-THETA_SPREAD_TOL = 0.01
+# README: for the penny the ratio does not depend on θ. Spread (max − min)/value of the station ratios
+# on the default mesh: measured 3.9e-10 / 2.3e-11 (k2a = 1) and 6.8e-10 / 1.4e-10 (k2a = 2) — the
+# band is identical at every station of a penny; bound 1e-6.
+THETA_SPREAD_TOL = 1e-6
 # Curve k2a = 0, 0.5, ..., 6 on n_front = 96.
 K2A = np.arange(0.0, 6.0 + 1e-9, 0.5)
 # Second differences |f[i−1] − 2f[i] + f[i+1]| relative to |f[i]|: measured max 0.274 (K_II) and 0.274

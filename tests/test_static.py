@@ -117,6 +117,11 @@ def test_reported_sifs_are_the_tip_estimator():
     e_attr = r.attr_errors()
     e_tip = r.estimator_errors("tip")
     np.testing.assert_allclose(e_attr, e_tip, atol=1e-12)
+    # and a run asking for the front estimator reports what FrontStations(..).sif(.., "front") gives
+    front_case = load_raw("penny", load__k2a=0, mesh__n_front=64, solver__sif_method="front")
+    rf = Result(front_case)
+    np.testing.assert_allclose(rf.attr_errors(), r.estimator_errors("front"), atol=1e-12)
+    assert rf.sif_attrs["method"] == "front"
 
 
 def test_penny_refinement_tip_converges_front_biased():
