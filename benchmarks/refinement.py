@@ -9,9 +9,8 @@ import argparse
 import json
 import time
 
+import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
 import numpy as np
-
-import bie_mpi  # noqa: F401  (picks the PETSc build)
 import petsc4py
 
 petsc4py.init([])

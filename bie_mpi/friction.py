@@ -28,12 +28,15 @@ A monotone (Re λ_k ≥ 0 and radiation ≥ 0). Douglas–Rachford on z:
     q = P_D(z);  y = J_γA(2q − z);  z ← z + y − q,
 where J_γA needs, per harmonic, Δû_k = (H_k + γλ_k)⁻¹ (r̂_k + p̂*_k) and ŷ_k = H_k Δû_k − p̂*_k
 (factorised once: harmonics.py). The fixed-point map is accelerated by Anderson mixing with a
-restart when the residual grows. Residual: max over elements and samples of |y − q| / g.
+restart when the residual grows. Residual: max over elements and samples of |y − q| / g
+(g floored at G_FLOOR τ).
 """
 import numpy as np
 
 # Anderson restarts its history when the residual exceeds this factor times the best so far.
 ANDERSON_RESTART = 10.0
+# The residual is relative to g, but never to less than this (units τ): below it rounding wins.
+G_FLOOR = 1e-3
 
 
 class TimeGrid:
@@ -50,6 +53,20 @@ class TimeGrid:
     def to_samples(self, c):
         """f(θ_j) = Re Σ_k ĉ_k e^{ikθ_j}: (K, ...) → (Nt, ...)."""
         return np.tensordot(self.E, c, axes=1).real
+
+    def peak(self, f, flat=1e-6):
+        """max over the period of |f| for samples f (Nt, ...): the largest |f_j|, raised to the vertex
+        of the parabola through it and its two neighbours when it is a strict local maximum (a smooth
+        peak between samples: the samples alone miss up to 1 − cos(π/Nt)); a stick plateau (equal
+        neighbours within `flat`) keeps its sampled value, which the return mapping makes exact."""
+        a = np.abs(f)
+        j = np.argmax(a, axis=0)
+        take = lambda s: np.take_along_axis(a, ((j + s) % self.nt)[None], axis=0)[0]
+        left, mid, right = take(-1), take(0), take(1)
+        curv = 2 * mid - left - right
+        strict = mid - np.maximum(left, right) > flat * mid
+        vertex = mid + (left - right) ** 2 / (8 * np.where(strict, curv, 1.0))
+        return np.where(strict, vertex, mid)
 
     def to_harmonics(self, f):
         """ĉ_k = (2/Nt) Σ_j f(θ_j) e^{−ikθ_j}: (Nt, ...) → (K, ...)."""
@@ -114,7 +131,7 @@ def solve(hset, grid, n_el, g, opts, comm, log):
         if comm.rank == 0:
             y = grid.to_samples(h_du.reshape(K, n_el, 2) - p_hat)
             f = y - q
-            res = float(np.max(np.linalg.norm(f, axis=-1)) / g)
+            res = float(np.max(np.linalg.norm(f, axis=-1)) / max(g, G_FLOOR))
             history.append(res)
             if it % opts["report_every"] == 0 or res < opts["tol"]:
                 log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")

@@ -211,20 +211,23 @@ def build(case):
     return q if case["solver"]["symmetry"] == "quarter" else full_from_quarter(q)
 
 
-def front_foot(points, aspect, iterations=30):
+def front_foot(points, aspect, iterations=30, samples=256):
     """Nearest front point of each point: (distance d (P,), parametric angle β (P,), normal n (P,2)).
 
-    Newton on g(β) = (x − X(β))·X'(β) = 0 started at the angle of (x1, x2·a/b); works on all quadrants.
+    The best of `samples` front points starts Newton on g(β) = (x − X(β))·X'(β) = 0 (deep inside
+    an ellipse g has several roots: a single start can land on a far one). Any quadrant.
     """
     x = np.asarray(points, dtype=float)
-    beta = np.arctan2(x[:, 1] / aspect, x[:, 0])
+    grid = np.linspace(0.0, 2 * np.pi, samples, endpoint=False)
+    Xg = front_point(grid, aspect)[0]
+    best = np.argmin(((x[:, None, :] - Xg[None, :, :]) ** 2).sum(axis=2), axis=1)
+    beta = grid[best]
     for _ in range(iterations):
         c, s = np.cos(beta), np.sin(beta)
         X = np.stack([c, aspect * s], axis=1)
         dX = np.stack([-s, aspect * c], axis=1)
-        ddX = -X
         g = np.sum((x - X) * dX, axis=1)
-        dg = -np.sum(dX * dX, axis=1) + np.sum((x - X) * ddX, axis=1)
+        dg = -np.sum(dX * dX, axis=1) - np.sum((x - X) * X, axis=1)
         beta = beta - g / dg
     X, n = front_point(beta, aspect)
     return np.sum((X - x) * n, axis=1), beta, n

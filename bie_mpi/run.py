@@ -127,7 +127,7 @@ def _contact(st, comm):
     du_hat = state["du_hat"]
     k_hat = st.sif(du_hat)                                     # each (K, M), complex
     k_t = [grid.to_samples(kh) for kh in k_hat]               # (Nt, M)
-    k_max = [np.abs(kt).max(axis=0) for kt in k_t]            # the solution is defined at the samples
+    k_max = [grid.peak(kt) for kt in k_t]
     energy = friction.energy_balance(grid, st.mesh.areas, state, g)
     omega = st.k2a * st.mat.c2 / st.a
     t_s = grid.theta / omega if omega > 0 else grid.theta

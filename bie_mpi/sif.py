@@ -25,12 +25,17 @@ from scipy.special import ellipe, ellipk
 from .mesh import front_foot
 
 
+# Below this k² = 1 − b²/a², k²/B is taken from its series: B itself cancels to O(k²), losing digits.
+PENNY_SERIES = 1e-5
+
+
 def static_sif(beta, aspect, nu, tau=1.0):
     """Exact static (K_II, K_III)(β) for shear τ along x1, units τ√a (a = 1, b = aspect)."""
     beta = np.asarray(beta, dtype=float)
     k2 = 1.0 - aspect ** 2
-    if k2 < 1e-14:
-        factor = 4.0 / (np.pi * (2.0 - nu))  # lim k²/B as b → a
+    if k2 < PENNY_SERIES:
+        # k²/B from E, K to O(k⁴): B = (π/2)[k²(1 − ν/2) − k⁴(1/4 + ν/16)] (→ 4/(π(2−ν)) at b = a)
+        factor = (2.0 / np.pi) / ((1.0 - nu / 2.0) - k2 * (0.25 + nu / 16.0))
     else:
         B = (k2 - nu) * ellipe(k2) + nu * aspect ** 2 * ellipk(k2)
         factor = k2 / B

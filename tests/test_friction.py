@@ -1,0 +1,209 @@
+"""Frictional contact: Fourier conventions, the projection, and the harmonic-balance loop against
+the quasi-static Jenkins hysteresis, the friction law at every sample, limits and energy.
+
+Small meshes (n_front = 64, quarter: 95 elements) and few harmonics keep this fast; the loop and
+its checks do not depend on the mesh size.
+"""
+import bie_mpi  # noqa: F401  (first: picks the PETSc build)
+import numpy as np
+import petsc4py
+import pytest
+
+petsc4py.init([])
+from mpi4py import MPI  # noqa: E402
+
+from bie_mpi import case as casemod, friction  # noqa: E402
+from bie_mpi.harmonics import HarmonicSet, odd_orders  # noqa: E402
+from bie_mpi.run import Setting, _contact  # noqa: E402
+
+# Fourier round trips are exact up to rounding of sums over ~100 terms.
+ROUND_TRIP = 1e-12
+# The loop stops at max|y − q|/g < 1e-10 here, so the friction law holds to about this at every sample.
+LOOP_TOL = 1e-10
+LAW = 1e-7
+# Quasi-static exactness (issue: 0.5 %); with the return mapping it is exact up to the loop tolerance.
+QUASI_STATIC = 5e-3
+COMM = MPI.COMM_SELF
+
+
+def make_case(k2a, g, harmonics=8, n_front=64, **contact):
+    raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": 1.0},
+           "load": {"k2a": k2a}, "mesh": {"n_front": n_front},
+           "contact": {"friction": g, "normal_pressure": 1.0, "harmonics": harmonics, "tol": LOOP_TOL,
+                       "report_every": 10 ** 9, **contact},
+           "output": {"path": "unused.h5"}}
+    return casemod.validate(raw)
+
+
+def solve(st, g, orders=None):
+    c = st.case["contact"]
+    grid = friction.TimeGrid(odd_orders(c["harmonics"]) if orders is None else orders)
+    hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"])
+    state = friction.solve(hset, grid, st.mesh.n, g, c, COMM, lambda m: None)
+    hset.destroy()
+    return grid, state
+
+
+def jenkins(theta, g):
+    """Net load n(θ)/τ of a Jenkins element under cos θ (reference README), for g < 1."""
+    th = np.mod(theta, 2 * np.pi)
+    back = np.arccos(1 - 2 * g)
+    first = np.where(th < back, 1 - g, np.cos(th) + g)
+    second = np.where(th - np.pi < back, -(1 - g), np.cos(th) - g)
+    return np.where(th < np.pi, first, second)
+
+
+def test_round_trip_and_no_aliasing():
+    grid = friction.TimeGrid(odd_orders(8))
+    rng = np.random.default_rng(1)
+    c = rng.normal(size=(8, 5, 2)) + 1j * rng.normal(size=(8, 5, 2))
+    f = grid.to_samples(c)
+    assert f.shape == (32, 5, 2)
+    assert np.max(np.abs(grid.to_harmonics(f) - c)) < ROUND_TRIP
+    # odd harmonics are antiperiodic: f(θ + π) = −f(θ)
+    assert np.max(np.abs(f[16:] + f[:16])) < ROUND_TRIP
+    # the product of two such signals averages exactly over the samples (energy sums)
+    g = grid.to_samples(c[::-1])
+    exact = 0.5 * np.sum(np.real(c * np.conj(c[::-1])), axis=0)
+    assert np.max(np.abs(np.mean(f * g, axis=0) - exact)) < ROUND_TRIP
+
+
+def test_rate_is_backward_difference():
+    grid = friction.TimeGrid(odd_orders(4))
+    c = np.array([1.0, 0.3j, -0.2, 0.1])
+    f = grid.to_samples(c)
+    dtheta = 2 * np.pi / grid.nt
+    assert np.allclose(grid.to_samples(grid.rate * c), (f - np.roll(f, 1)) / dtheta, atol=ROUND_TRIP)
+
+
+def test_peak_between_samples_and_on_plateaus():
+    grid = friction.TimeGrid(odd_orders(8))
+    smooth = np.cos(grid.theta - 0.05)[:, None]            # true peak 1 between two samples
+    assert abs(grid.peak(smooth)[0] - 1) < 5e-5             # measured 1.1e-5; samples alone: 1.2e-3
+    plateau = friction.np.clip(1.3 * np.cos(grid.theta), -1, 1)[:, None]
+    assert grid.peak(plateau)[0] == 1.0                    # no overshoot at a stick plateau
+
+
+def test_project_disk():
+    z = np.array([[3.0, 4.0], [0.1, 0.0], [0.0, 0.0]])
+    q = friction.project_disk(z, 1.0)
+    assert np.allclose(q, [[0.6, 0.8], [0.1, 0.0], [0.0, 0.0]])
+
+
+@pytest.fixture(scope="module")
+def quasi_static():
+    st = Setting(make_case(0.0, 0.3))
+    return st, {g: solve(st, g) for g in (0.3, 0.02, 1.2)}
+
+
+def _k_ratio_samples(st, grid, state, static_k):
+    k_hat = st.sif(state["du_hat"])
+    return grid.to_samples(k_hat[0]) / static_k[None, :]
+
+
+@pytest.mark.parametrize("g", [0.3, 0.02])
+def test_quasi_static_jenkins(quasi_static, g):
+    """k2a = 0: K(t)/K_static = n(t)/τ (Jenkins) and max|K|/K_static = 1 − g/τ, at every station."""
+    st, runs = quasi_static
+    grid, state = runs[g]
+    assert state["converged"]
+    # the mesh's own static SIF (no contact), so that the check is on the loop, not the mesh
+    static_k = st.sif(_static_solution(st))[0]
+    ratio = _k_ratio_samples(st, grid, state, static_k)
+    assert np.max(np.abs(ratio - jenkins(grid.theta, g)[:, None])) < QUASI_STATIC
+    assert np.max(np.abs(grid.peak(ratio) - (1 - g))) < QUASI_STATIC * (1 - g)
+
+
+def test_quasi_static_full_stick(quasi_static):
+    """g ≥ τ: the faces never slip, K ≡ 0."""
+    st, runs = quasi_static
+    grid, state = runs[1.2]
+    assert state["converged"]
+    assert np.max(np.abs(state["du_hat"])) < 1e-12
+
+
+def _static_solution(st):
+    from bie_mpi.assembly import DenseSystem
+    op = st.operator(0)
+    sys_ = DenseSystem(COMM, st.mesh.n, 2, op.block, real_problem=True)
+    sys_.factor()
+    du = sys_.solve(op.load()).reshape(-1, 2)
+    sys_.destroy()
+    return du
+
+
+@pytest.fixture(scope="module")
+def dynamic():
+    st = Setting(make_case(1.0, 0.3))
+    return st, solve(st, 0.3)
+
+
+def test_friction_law_at_every_sample(dynamic):
+    """|q| ≤ g(1 + tol); stick (|q| < g) ⇒ v = 0; slip ⇒ v = −λ q, λ ≥ 0 — every element, every sample."""
+    st, (grid, state) = dynamic
+    g = 0.3
+    assert state["converged"]
+    q = state["y"]                                            # traction consistent with Δu (BIE)
+    v = grid.to_samples(grid.rate[:, None, None] * state["du_hat"])
+    qn = np.linalg.norm(q, axis=-1)
+    vn = np.linalg.norm(v, axis=-1)
+    v_scale = vn.max()
+    assert qn.max() <= g * (1 + LAW)
+    stick = qn < g * (1 - 1e-4)
+    slip = vn > LAW * v_scale
+    assert stick.any() and slip.any()
+    assert np.max(vn[stick]) < LAW * v_scale
+    cos = np.sum(q * v, axis=-1)[slip] / (qn[slip] * vn[slip])
+    assert np.max(cos + 1) < LAW * 10                         # antiparallel where slipping
+    assert np.max(np.abs(qn[slip] - g)) < g * LAW
+
+
+def test_energy_balance(dynamic):
+    """W_in = D + E_rad + E_num; D = g⟨|v|⟩ ≥ 0; E_rad ≥ 0 (radiation)."""
+    st, (grid, state) = dynamic
+    e = friction.energy_balance(grid, st.mesh.areas, state, 0.3)
+    assert e["dissipation"] > 0 and e["radiated"] > 0
+    total = e["dissipation"] + e["radiated"] + e["numerical"]
+    assert abs(e["work_in"] - total) < 1e-7 * e["work_in"]
+    assert abs(e["dissipation"] - e["g_abs_slip_rate"]) < 1e-6 * e["dissipation"]
+
+
+def test_small_friction_gives_no_contact_and_friction_lowers_sif():
+    st = Setting(make_case(1.0, 0.3))
+    c = st.case["contact"]
+    grid = friction.TimeGrid(odd_orders(c["harmonics"]))
+    hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"])
+    peaks = []
+    for g in (1e-5, 0.02, 0.3, 0.6):                         # one set of factorisations for all g
+        state = friction.solve(hset, grid, st.mesh.n, g, c, COMM, lambda m: None)
+        assert state["converged"]
+        peaks.append(grid.peak(grid.to_samples(st.sif(state["du_hat"])[0])))
+    hset.destroy()
+    from bie_mpi.assembly import DenseSystem
+    op = st.operator(1)
+    sys_ = DenseSystem(COMM, st.mesh.n, 2, op.block, real_problem=False)
+    sys_.factor()
+    free = np.abs(st.sif(sys_.solve(op.load()).reshape(-1, 2))[0])
+    sys_.destroy()
+    assert np.max(np.abs(peaks[0] / free - 1)) < 1e-4       # kτ → 0: the no-contact SIFs (effect ~ g)
+    for lo, hi in zip(peaks[1:], peaks[:-1]):                # more friction, lower SIFs
+        assert np.all(lo < hi)
+
+
+def test_even_harmonics_vanish_when_included():
+    """With k = 1, 2, …, 7 (even orders included) the iterates keep the even harmonics at zero:
+    the load and the friction law are odd under θ → θ + π, and so is every step of the loop.
+    (With even orders the sample space outnumbers the harmonics, so the loop is not run to
+    convergence: the point is that even harmonics carry nothing and need not be solved for.)"""
+    st = Setting(make_case(1.0, 0.3, harmonics=4, max_iter=30))
+    grid, state = solve(st, 0.3, orders=np.arange(1, 8))
+    amp = np.abs(state["du_hat"]).max(axis=(1, 2))
+    assert amp[1::2].max() < 1e-12 * amp[0::2].max()
+
+
+def test_not_converged_is_reported():
+    st = Setting(make_case(1.0, 0.3, max_iter=3))
+    groups, _ = _contact(st, COMM)
+    attrs = groups["convergence"][1]
+    assert attrs["converged"] is False or attrs["converged"] == np.False_
+    assert attrs["iterations"] == 3
