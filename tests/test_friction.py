@@ -90,9 +90,9 @@ def test_project_disk():
     assert np.allclose(q, [[0.6, 0.8], [0.1, 0.0], [0.0, 0.0]])
 
 
-@pytest.fixture(scope="module")
-def quasi_static():
-    st = Setting(make_case(0.0, 0.3))
+@pytest.fixture(scope="module", params=[0.0, 0.05])
+def quasi_static(request):
+    st = Setting(make_case(request.param, 0.3))
     return st, {g: solve(st, g) for g in (0.3, 0.02, 1.2)}
 
 
@@ -103,12 +103,13 @@ def _k_ratio_samples(st, grid, state, static_k):
 
 @pytest.mark.parametrize("g", [0.3, 0.02])
 def test_quasi_static_jenkins(quasi_static, g):
-    """k2a = 0: K(t)/K_static = n(t)/τ (Jenkins) and max|K|/K_static = 1 − g/τ, at every station."""
+    """k2a = 0 and 0.05: K(t)/K_static = n(t)/τ (Jenkins) and max|K|/K_static = 1 − g/τ, every station
+    (exact at k2a = 0 up to the loop tolerance; at 0.05 inertia and radiation add O(k2a²))."""
     st, runs = quasi_static
     grid, state = runs[g]
     assert state["converged"]
     # the mesh's own static SIF (no contact), so that the check is on the loop, not the mesh
-    static_k = st.sif(_static_solution(st))[0]
+    static_k = np.abs(st.sif(_static_solution(st))[0])
     ratio = _k_ratio_samples(st, grid, state, static_k)
     assert np.max(np.abs(ratio - jenkins(grid.theta, g)[:, None])) < QUASI_STATIC
     assert np.max(np.abs(grid.peak(ratio) - (1 - g))) < QUASI_STATIC * (1 - g)
@@ -124,7 +125,7 @@ def test_quasi_static_full_stick(quasi_static):
 
 def _static_solution(st):
     from bie_mpi.assembly import DenseSystem
-    op = st.operator(0)
+    op = st.operator(0)                                      # the static operator, whatever k2a
     sys_ = DenseSystem(COMM, st.mesh.n, 2, op.block, real_problem=True)
     sys_.factor()
     du = sys_.solve(op.load()).reshape(-1, 2)
