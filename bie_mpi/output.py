@@ -6,6 +6,10 @@ Layout: root attrs bie_mpi_version, case (resolved YAML), petsc_version, scalar_
 /sif/beta_deg (M,), /sif/KII, /sif/KIII (M,) complex amplitudes [Pa √m], /sif/KII_over_static,
 /sif/KIII_over_static (M,) = max over the period |K| / |K_static| (NaN where K_static = 0) with
 attrs KII_max_over_static_beta0, KIII_max_over_static_beta90; /timing attrs (seconds).
+Contact runs instead of /solution/du: /solution/du_hat (K, N, 2) and orders (K,), attr g_over_tau;
+/time/t, /time/theta (Nt,), /time/slip, /time/traction (Nt, N, 2) [m, Pa],
+/time/slip_over_static_centre; /sif/KII_hat (K, M), /sif/KII_t, /sif/KIII_t (Nt, M);
+/convergence (dataset history; attrs iterations, converged, residual, tol); /energy attrs.
 """
 import os
 

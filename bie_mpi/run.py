@@ -16,7 +16,7 @@ from . import __version__, assembly, case as casemod, friction, mesh as meshmod,
 from .harmonics import HarmonicSet, odd_orders
 from .material import Material
 from .operator import Operator
-from .sif import FrontStations, even_extrapolate, static_sif
+from .sif import FrontStations, even_extrapolate, static_centre_slip, static_sif
 
 # |K_static| below this fraction of its maximum counts as zero (ratio reported as NaN).
 STATIC_ZERO = 1e-9
@@ -137,7 +137,7 @@ def _contact(st, comm):
         "solution": ({"du_hat": du_hat * st.du_scale, "orders": orders},
                      {"omega": omega, "k2a": st.k2a, "g_over_tau": g}),
         "time": ({"t": t_s, "theta": grid.theta, "slip": slip * st.du_scale, "traction": state["q"] * st.tau,
-                  "slip_over_static_centre": slip / _centre_static_du(st)},
+                  "slip_over_static_centre": slip / static_centre_slip(st.b / st.a, st.mat.nu)},
                  {"unit_t": "s" if omega > 0 else "rad (k2a = 0: quasi-static, time is the load phase)"}),
         "sif": st.sif_group(_ratio(k_max[0], st.static[0]), _ratio(k_max[1], st.static[1]),
                             {"KII_hat": k_hat[0], "KIII_hat": k_hat[1], "KII_t": k_t[0], "KIII_t": k_t[1]}),
@@ -151,16 +151,6 @@ def _contact(st, comm):
               f"dissipated {energy['dissipation']:.6g} + radiated {energy['radiated']:.6g} "
               f"+ numerical {energy['numerical']:.3g}")
     return groups, timing
-
-
-def _centre_static_du(st):
-    """Static Δu1 at the centre (units τa/μ): the scale of the normalised slip maps (seed Fig. 2)."""
-    nu, k2 = st.mat.nu, 1.0 - (st.b / st.a) ** 2
-    if k2 < 1e-14:
-        return 8 * (1 - nu) / (np.pi * (2 - nu))
-    from scipy.special import ellipe, ellipk
-    aspect = st.b / st.a
-    return 2 * (1 - nu) * aspect * k2 / ((k2 - nu) * ellipe(k2) + nu * aspect ** 2 * ellipk(k2))
 
 
 def solve_case(case, comm):

@@ -29,20 +29,28 @@ from .mesh import front_foot
 PENNY_SERIES = 1e-5
 
 
-def static_sif(beta, aspect, nu, tau=1.0):
-    """Exact static (K_II, K_III)(β) for shear τ along x1, units τ√a (a = 1, b = aspect)."""
-    beta = np.asarray(beta, dtype=float)
+def _k2_over_B(aspect, nu):
+    """k²/B of Kassir & Sih (series near the penny, where B cancels to O(k²))."""
     k2 = 1.0 - aspect ** 2
     if k2 < PENNY_SERIES:
         # k²/B from E, K to O(k⁴): B = (π/2)[k²(1 − ν/2) − k⁴(1/4 + ν/16)] (→ 4/(π(2−ν)) at b = a)
-        factor = (2.0 / np.pi) / ((1.0 - nu / 2.0) - k2 * (0.25 + nu / 16.0))
-    else:
-        B = (k2 - nu) * ellipe(k2) + nu * aspect ** 2 * ellipk(k2)
-        factor = k2 / B
+        return (2.0 / np.pi) / ((1.0 - nu / 2.0) - k2 * (0.25 + nu / 16.0))
+    return k2 / ((k2 - nu) * ellipe(k2) + nu * aspect ** 2 * ellipk(k2))
+
+
+def static_sif(beta, aspect, nu, tau=1.0):
+    """Exact static (K_II, K_III)(β) for shear τ along x1, units τ√a (a = 1, b = aspect)."""
+    beta = np.asarray(beta, dtype=float)
+    factor = _k2_over_B(aspect, nu)
     g = (np.sin(beta) ** 2 + aspect ** 2 * np.cos(beta) ** 2) ** 0.25
     root = np.sqrt(np.pi * aspect)
     return (tau * factor * root * aspect * np.cos(beta) / g,
             -(1.0 - nu) * tau * factor * root * np.sin(beta) / g)
+
+
+def static_centre_slip(aspect, nu):
+    """Exact static Δu1 at the centre, units τa/μ: 2(1−ν) b k²/B (penny: 8(1−ν)/(π(2−ν)))."""
+    return 2.0 * (1.0 - nu) * aspect * _k2_over_B(aspect, nu)
 
 
 def _fit_sqrt(d, u):
