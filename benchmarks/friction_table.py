@@ -31,7 +31,7 @@ def main():
     p.add_argument("--g", default="0.001,0.02,0.3,0.9,2.0", help="kτ q_n/τ values")
     p.add_argument("--n-front", type=int, default=256)
     p.add_argument("--harmonics", type=int, default=16)
-    p.add_argument("--min-ppw", type=float, default=6.0)
+    p.add_argument("--min-ppw", type=float, default=10.0)
     p.add_argument("--json")
     args = p.parse_args()
     comm = MPI.COMM_WORLD

@@ -56,7 +56,7 @@ CONTACT = {
     "tol": (1e-8, float, lambda v: 1e-14 <= v <= 1e-2, "constraint residual max|y - q|/g to stop at, 1e-14..1e-2"),
     "max_iter": (3000, int, lambda v: 1 <= v <= 10 ** 6, "projection iterations at most, 1..1e6"),
     "step": (1.0, float, lambda v: 1e-4 <= v <= 1e4, "Douglas-Rachford step gamma [mu/a per radian], 1e-4..1e4"),
-    "min_ppw": (6.0, float, lambda v: 0 <= v <= 100, "elements per wavelength below which a harmonic takes the impedance closure, 0..100"),
+    "min_ppw": (10.0, float, lambda v: 0 <= v <= 100, "elements per wavelength below which a harmonic takes the impedance closure, 0..100"),
     "anderson": (5, int, lambda v: 0 <= v <= 50, "Anderson mixing memory (0 = plain iteration), 0..50"),
     "report_every": (1, int, lambda v: v >= 1, "print the residual every n-th iteration, >= 1"),
 }
