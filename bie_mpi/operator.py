@@ -25,13 +25,16 @@ SELF_THETA, SELF_R = 8, 6
 
 
 class Columns:
-    """One set of column elements with the quadrature data the blocks need (built once per mesh)."""
+    """One set of column elements with the quadrature data the blocks need (built once per mesh).
 
-    def __init__(self, verts):
+    The near-field rule is only needed for the dynamic remainder (dynamic=True)."""
+
+    def __init__(self, verts, dynamic):
         self.verts = verts
         self.areas, self.centroids = singular.polygon_area_centroid(verts)
         self.diam = 2.0 * np.linalg.norm(verts - self.centroids[:, None, :], axis=2).max(axis=1)
-        self.near_pts, self.near_w = singular.fan_rule(verts, NEAR_DEGREE, subdivide=NEAR_SUBDIVIDE)
+        if dynamic:
+            self.near_pts, self.near_w = singular.fan_rule(verts, NEAR_DEGREE, subdivide=NEAR_SUBDIVIDE)
 
 
 class Operator:
@@ -41,10 +44,20 @@ class Operator:
         self.mesh, self.k2a, self.nu = mesh, float(k2a), float(nu)
         self.kernel, self.near_factor = kernel, float(near_factor)
         self.gamma = kernels.wave_ratio(nu)
-        images = range(4) if mesh.quarter else range(1)
-        self.columns = [Columns(meshmod.mirror(mesh.verts, s) if s else mesh.verts) for s in images]
-        if self.k2a > 0:
-            self.self_pts, self.self_w = singular.polar_rule(mesh.centroids, mesh.verts, SELF_THETA, SELF_R)
+        self._columns = None
+
+    @property
+    def columns(self):
+        """Column elements of every image, with their quadrature rules (built on first use)."""
+        if self._columns is None:
+            images = range(4) if self.mesh.quarter else range(1)
+            dynamic = self.k2a > 0
+            self._columns = [Columns(meshmod.mirror(self.mesh.verts, s) if s else self.mesh.verts, dynamic)
+                             for s in images]
+            if dynamic:
+                self.self_pts, self.self_w = singular.polar_rule(self.mesh.centroids, self.mesh.verts,
+                                                                 SELF_THETA, SELF_R)
+        return self._columns
 
     @property
     def n_elements(self):
