@@ -8,10 +8,24 @@ the value and what is allowed; they are raised as CaseError.
 import difflib
 import math
 import os
+import shlex
 
 import yaml
 
 REQUIRED = object()
+
+# n_front = 4096 is ~356 000 quarter elements, a dense matrix of ~8 TB: far beyond any run this
+# solver is for, and the largest mesh rank 0 still builds in seconds to tens of seconds before the
+# memory check (bie_mpi.memory) can refuse it.
+MAX_N_FRONT = 4096
+
+
+def _shell_words(text):
+    """The words of a PETSc option string (shell quoting), or None if it does not parse."""
+    try:
+        return shlex.split(text)
+    except ValueError:
+        return None
 
 # section -> key -> (default, type, check, allowed-text); one line each.
 SCHEMA = {
@@ -29,7 +43,8 @@ SCHEMA = {
         "tau": (1.0, float, lambda v: v > 0, "the shear traction amplitude on the faces > 0 [Pa]"),
     },
     "mesh": {
-        "n_front": (256, int, lambda v: v >= 16 and v % 4 == 0, "elements along the whole front: a multiple of 4, >= 16"),
+        "n_front": (256, int, lambda v: 16 <= v <= MAX_N_FRONT and v % 4 == 0,
+                    f"elements along the whole front: a multiple of 4, 16..{MAX_N_FRONT}"),
         "band_rings": (4, int, lambda v: 2 <= v <= 64, "rings of equal width along the front, 2..64"),
         "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
     },
@@ -40,7 +55,7 @@ SCHEMA = {
         "kernel": ("hybrid", str, lambda v: v in ("hybrid", "series", "closed"), "hybrid | series | closed"),
         "near_factor": (3.0, float, lambda v: 0 <= v <= 50, "refined quadrature within this many element sizes, 0..50"),
     },
-    "petsc_options": ("", str, lambda v: True, "a string of PETSc options"),
+    "petsc_options": ("", str, lambda v: _shell_words(v) is not None, "a string of PETSc options (shell quoting)"),
     "output": {
         "path": ("results/out.h5", str, lambda v: v.endswith((".h5", ".hdf5")), "a file name ending in .h5"),
     },
@@ -77,7 +92,23 @@ def defaults():
     return out
 
 
+def _short(value, limit=80):
+    """repr(value) for a one-line message: at most `limit` characters (a huge int has no repr)."""
+    try:
+        text = repr(value)
+    except ValueError:  # int beyond sys.get_int_max_str_digits()
+        return f"<int of {value.bit_length()} bits>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _name(key):
+    """A section or key name as given (a non-string YAML key shown by its short repr)."""
+    return key if isinstance(key, str) else _short(key)
+
+
 def _suggest(name, names):
+    if not isinstance(name, str):
+        return ""
     close = difflib.get_close_matches(name, list(names), n=1, cutoff=0.6)
     return f" (did you mean {close[0]}?)" if close else ""
 
@@ -93,22 +124,25 @@ def _yaml11_float(path, text, allowed):
 def _coerce(path, value, typ, check, allowed):
     if typ is type(None):
         if value is not None:
-            raise CaseError(f"{path} = {value!r}: must be {allowed}")
+            raise CaseError(f"{path} = {_short(value)}: must be {allowed}")
         return None
     if typ is float and isinstance(value, str):
         value = _yaml11_float(path, value, allowed)
     if typ is float and isinstance(value, (int, float)) and not isinstance(value, bool):
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:  # an int beyond the float range
+            raise CaseError(f"{path} = {_short(value)}: must be finite, {allowed}") from None
         if not math.isfinite(value):
-            raise CaseError(f"{path} = {value!r}: must be finite, {allowed}")
+            raise CaseError(f"{path} = {_short(value)}: must be finite, {allowed}")
     elif typ is int and isinstance(value, int) and not isinstance(value, bool):
         pass
     elif typ is str and isinstance(value, str):
         pass
     else:
-        raise CaseError(f"{path} = {value!r}: must be {typ.__name__}, {allowed}")
+        raise CaseError(f"{path} = {_short(value)}: must be {typ.__name__}, {allowed}")
     if not check(value):
-        raise CaseError(f"{path} = {value!r}: must be {allowed}")
+        raise CaseError(f"{path} = {_short(value)}: must be {allowed}")
     return value
 
 
@@ -119,7 +153,7 @@ def validate(raw):
     case = {}
     for sec in raw:
         if sec not in SCHEMA:
-            raise CaseError(f"{sec}: unknown section{_suggest(sec, SCHEMA)}; allowed: {', '.join(SCHEMA)}")
+            raise CaseError(f"{_name(sec)}: unknown section{_suggest(sec, SCHEMA)}; allowed: {', '.join(SCHEMA)}")
     for sec, spec in SCHEMA.items():
         given = raw.get(sec)
         if sec == "contact" and given is not None:
@@ -131,10 +165,10 @@ def validate(raw):
         if given is None:
             given = {}
         if not isinstance(given, dict):
-            raise CaseError(f"{sec} = {given!r}: must be a mapping with keys {', '.join(spec)}")
+            raise CaseError(f"{sec} = {_short(given)}: must be a mapping with keys {', '.join(spec)}")
         for key in given:
             if key not in spec:
-                raise CaseError(f"{sec}.{key}: unknown key{_suggest(key, spec)}; allowed: {', '.join(spec)}")
+                raise CaseError(f"{sec}.{_name(key)}: unknown key{_suggest(key, spec)}; allowed: {', '.join(spec)}")
         case[sec] = {}
         for key, (default, typ, check, allowed) in spec.items():
             if key not in given:
@@ -156,8 +190,8 @@ def apply_override(raw, item):
     parts = path.strip().split(".")
     try:
         value = yaml.safe_load(text) if text.strip() else ""
-    except yaml.YAMLError:
-        raise CaseError(f"--set {item!r}: value is not valid YAML") from None
+    except (yaml.YAMLError, RecursionError):
+        raise CaseError(f"--set {_short(item)}: value is not valid YAML") from None
     if len(parts) == 1:
         raw[parts[0]] = value
     elif len(parts) == 2:
@@ -183,6 +217,11 @@ def load_case(path, overrides=()):
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         raise CaseError(f"case file {path!r}: malformed YAML{where}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else type(exc).__name__
+        raise CaseError(f"case file {path!r}: cannot be read ({why})") from None
+    except RecursionError:
+        raise CaseError(f"case file {path!r}: nested too deeply") from None
     if raw is None:
         raw = {}
     if not isinstance(raw, dict):

@@ -48,9 +48,10 @@ class HarmonicSet:
     H_k → i k·k2a/2 (ImpedanceSystem), exact for wavelengths much shorter than the crack, on rank 0.
     """
 
-    def __init__(self, comm, operator_for, n_el, orders, shifts, min_ppw, log=None):
+    def __init__(self, comm, operator_for, n_el, orders, shifts, min_ppw, log=None, free=False):
         """operator_for(k) → Operator at frequency k·ω (physics side; built lazily per owned harmonic);
-        shifts[j] = γ λ_k added to the diagonal of harmonic j."""
+        shifts[j] = γ λ_k added to the diagonal of harmonic j; free: also factorise H_1 itself
+        (the no-contact problem) from the same assembled block."""
         self.comm, self.orders, self.n_el = comm, [int(k) for k in orders], n_el
         ops = {j: operator_for(k) for j, k in enumerate(self.orders)}
         self.resolved = [j for j in ops if ops[j].points_per_wavelength() >= min_ppw]
@@ -60,6 +61,9 @@ class HarmonicSet:
         self.group = comm.Split(self.color, comm.rank)
         self.mine = [j for n, j in enumerate(self.resolved) if n % groups == self.color]
         self.systems = {}
+        self.free_system = None
+        if free and 0 not in self.resolved:
+            raise ValueError("the first harmonic is not resolved by the mesh: no no-contact solution")
         self.timing = {"assembly": 0.0, "factorisation": 0.0}
         cache = {}
         for j in self.mine:
@@ -73,6 +77,11 @@ class HarmonicSet:
             self.timing["assembly"] += t1 - t0
             self.timing["factorisation"] += time.perf_counter() - t1
             self.systems[j] = sys_
+            if free and j == 0 and shifts[0] == 0:
+                self.free_system = sys_
+            elif free and j == 0:
+                self.free_system = DenseSystem(self.group, n_el, 2, cache[op.k2a], real_problem=(op.k2a == 0))
+                self.free_system.factor()
             if log and self.group.rank == 0:
                 log(f"harmonic k = {self.orders[j]}: assembled and factorised on group {self.color} "
                     f"({op.points_per_wavelength():.1f} elements per wavelength)")
@@ -103,8 +112,15 @@ class HarmonicSet:
                 y[j], hy[j] = a, b
         return y, hy
 
+    def solve_free(self, rhs):
+        """H_1⁻¹ rhs (no contact) for rhs (2N,) given on rank 0; the solution on rank 0 (collective)."""
+        rhs = self.comm.bcast(rhs, root=0)
+        y = self.free_system.solve(rhs) if self.free_system is not None else None
+        parts = self.comm.gather(y if self.group.rank == 0 else None, root=0)
+        return next((p for p in parts if p is not None), None) if self.comm.rank == 0 else None
+
     def destroy(self):
-        for s in self.systems.values():
+        for s in {id(s): s for s in list(self.systems.values()) + [self.free_system] if s is not None}.values():
             s.destroy()
         self.group.Free()
 

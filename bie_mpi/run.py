@@ -98,12 +98,16 @@ def _no_contact(st, comm):
     du = system.solve(op.load(1.0)).reshape(-1, 2)
     t3 = time.perf_counter()
     system.destroy()
+    return no_contact_groups(st, du), {"assembly": t1 - t0, "factorisation": t2 - t1, "solve": t3 - t2}
+
+
+def no_contact_groups(st, du):
+    """Result groups of the no-contact solution Δu (N, 2) (units τa/μ)."""
     k_ii, k_iii = st.sif(du)
-    groups = {"mesh": st.mesh_group(),
-              "solution": ({"du": du * st.du_scale}, {"omega": st.k2a * st.mat.c2 / st.a, "k2a": st.k2a}),
-              "sif": st.sif_group(_ratio(k_ii, st.static[0]), _ratio(k_iii, st.static[1]),
-                                  {"KII": k_ii, "KIII": k_iii})}
-    return groups, {"assembly": t1 - t0, "factorisation": t2 - t1, "solve": t3 - t2}
+    return {"mesh": st.mesh_group(),
+            "solution": ({"du": du * st.du_scale}, {"omega": st.k2a * st.mat.c2 / st.a, "k2a": st.k2a}),
+            "sif": st.sif_group(_ratio(k_ii, st.static[0]), _ratio(k_iii, st.static[1]),
+                                {"KII": k_ii, "KIII": k_iii})}
 
 
 def _contact(st, comm):
@@ -124,6 +128,19 @@ def _contact(st, comm):
     hset.destroy()
     if comm.rank != 0:
         return None, timing
+    groups = contact_groups(st, grid, state, g)
+    energy = groups["energy"][1]
+    log(comm, f"friction loop: {state['iterations']} iterations, residual {state['history'][-1]:.3e}, "
+              f"{'converged' if state['converged'] else 'NOT converged'}; energy in {energy['work_in']:.6g} = "
+              f"dissipated {energy['dissipation']:.6g} + radiated {energy['radiated']:.6g} "
+              f"+ numerical {energy['numerical']:.3g}")
+    return groups, timing
+
+
+def contact_groups(st, grid, state, g):
+    """Result groups of one converged (or stopped) projection loop at friction strength g (rank 0)."""
+    c = st.case["contact"]
+    orders = grid.orders
     du_hat = state["du_hat"]
     k_hat = st.sif(du_hat)                                     # each (K, M), complex
     k_t = [grid.to_samples(kh) for kh in k_hat]               # (Nt, M)
@@ -146,11 +163,7 @@ def _contact(st, comm):
                          "residual": state["history"][-1], "tol": c["tol"]}),
         "energy": ({}, energy),
     }
-    log(comm, f"friction loop: {state['iterations']} iterations, residual {state['history'][-1]:.3e}, "
-              f"{'converged' if state['converged'] else 'NOT converged'}; energy in {energy['work_in']:.6g} = "
-              f"dissipated {energy['dissipation']:.6g} + radiated {energy['radiated']:.6g} "
-              f"+ numerical {energy['numerical']:.3g}")
-    return groups, timing
+    return groups
 
 
 def solve_case(case, comm):
@@ -171,16 +184,20 @@ def solve_case(case, comm):
     return groups
 
 
+def provenance(case, comm):
+    """Root attributes of every output file."""
+    return {"bie_mpi_version": __version__, "case": casemod.dump(case),
+            "petsc_version": "%d.%d.%d" % PETSc.Sys.getVersion(),
+            "scalar_type": np.dtype(PETSc.ScalarType).name, "mpi_size": comm.size}
+
+
 def run(case, comm):
     """Solve and write the output file on rank 0; raise NotConverged (every rank) after writing it."""
     groups = solve_case(case, comm)
     converged = True
     if comm.rank == 0:
         converged = bool(groups.get("convergence", ({}, {"converged": True}))[1]["converged"])
-        attrs = {"bie_mpi_version": __version__, "case": casemod.dump(case),
-                 "petsc_version": "%d.%d.%d" % PETSc.Sys.getVersion(),
-                 "scalar_type": np.dtype(PETSc.ScalarType).name, "mpi_size": comm.size}
-        output.write(case["output"]["path"], attrs, groups)
+        output.write(case["output"]["path"], provenance(case, comm), groups)
         log(comm, f"wrote {case['output']['path']}")
     if not comm.bcast(converged, root=0):
         raise NotConverged(f"the friction loop did not reach contact.tol = {case['contact']['tol']:g} in "
