@@ -1,30 +1,112 @@
-"""Command line: `python -m bie_mpi case.yaml [--set section.key=value ...] [--overwrite] [PETSc options]`.
+"""Command line: `python -m bie_mpi case.yaml [--set section.key=value ...] [--overwrite] [--allow-memory] [PETSc options]`.
 
 Rank 0 reads and checks the case (and the mesh it asks for, and the output path) before any MPI
 work; the verdict is broadcast, so on bad input every rank exits with status 2 and one line on
-stderr, and no output file is made. Arguments the parser does not know (e.g. `-ksp_view`,
-`-bie_mat_type aij`) go to PETSc, after those in the case's `petsc_options`.
+stderr, and no output file is made. Rank 0 also warns (stderr, the run goes on) when the mesh has
+fewer than COARSE_PPW elements per shear wavelength at the requested k2a, and, after PETSc is
+initialised, estimates the memory per rank (bie_mpi.memory; printed for every run) and refuses
+(status 2) when the ranks on its node need more than MemAvailable, unless --allow-memory is given.
+Arguments the parser does not know (e.g. `-ksp_view`, `-bie_mat_type aij`) go to PETSc, after those
+in the case's `petsc_options`; options PETSc never used are named in one warning line at the end.
 An exception on any rank during the run prints one line and aborts all ranks (no hang).
-Exit status: 0 done, 2 bad input, 3 friction loop not converged (state written, converged = false).
+SIGTERM / SIGINT stop every rank with one line; the output file is written to a temporary name and
+renamed, so nothing partial is left under the final name (bie_mpi.faults).
+Exit status: 0 done, 2 bad input (or not enough memory), 3 friction loop not converged (state
+written, converged = false), 143 / 130 stopped by SIGTERM / SIGINT (as the rank's status: mpirun
+may report its own), 1 anything else.
 """
 import argparse
+import math
+import os
 import shlex
 import sys
+import time
+
+from . import faults
+
+# Elements per shear wavelength (2π/(k2a·h), h = √(max element area)/a) below which the mesh does
+# not resolve the wave at the requested frequency: warned, not refused.
+COARSE_PPW = 6.0
+# How long a rank other than 0 waits, after a signal, for rank 0 to print the one line and abort
+# the job before it does so itself (rank 0 may be inside a C call that delays its handler) [s].
+SIGNAL_GRACE = 3.0
+
+
+def _warn(msg):
+    print(f"bie_mpi: {msg}", file=sys.stderr, flush=True)
+
+
+def _mesh_warning(case, mesh):
+    """The coarse-mesh warning line, or None."""
+    k2a = case["load"]["k2a"]
+    if k2a == 0:
+        return None
+    h = math.sqrt(float(mesh.areas.max()))
+    ppw = 2 * math.pi / (k2a * h)
+    if ppw >= COARSE_PPW:
+        return None
+    return (f"WARNING: mesh too coarse for load.k2a = {k2a:g}: {ppw:.2f} elements per shear wavelength "
+            f"(2π/(k2a·h), h = √(max element area) = {h:.4g} a) < {COARSE_PPW:g}; results are not "
+            f"resolved: raise mesh.n_front (the run continues)")
 
 
 def _check(args):
-    """(case, None) or (None, one-line message) — run on rank 0 only."""
+    """(case, None, warnings) or (None, one-line message, []) — run on rank 0 only."""
     from . import case as casemod, mesh as meshmod, output
+    faults.inject(_World, stage="check")
     try:
         case = casemod.load_case(args.case, args.set)
-        meshmod.build(case)
+        mesh = meshmod.build(case)
         rows, rings = case["solver"]["sif_rows"], case["mesh"]["band_rings"]
         if rows > rings:
             raise casemod.CaseError(f"solver.sif_rows = {rows}: must be <= mesh.band_rings = {rings}")
     except (casemod.CaseError, meshmod.MeshError) as exc:
-        return None, str(exc)
+        return None, str(exc), []
     problem = output.check_writable(case["output"]["path"], args.overwrite)
-    return (None, problem) if problem else (case, None)
+    if problem:
+        return None, problem, []
+    _MESH[0] = mesh  # rank 0 keeps it for the memory estimate (not broadcast)
+    notes = [w for w in (_mesh_warning(case, mesh),) if w]
+    for stale in output.stale_temporaries(case["output"]["path"]):
+        try:
+            os.remove(stale)
+            notes.append(f"note: removed {stale!r}, the temporary file of a run that was killed")
+        except OSError:
+            pass
+    return case, None, notes
+
+
+_MESH = [None]
+
+
+class _World:
+    rank = 0  # faults.inject at stage "check" runs on rank 0 only
+
+
+def _memory(case, comm, ranks_on_node, allow):
+    """(info line, refusal or None) on rank 0."""
+    import numpy as np
+    from petsc4py import PETSc
+    from . import memory, mesh as meshmod
+    complex_build = np.iscomplexobj(np.zeros(1, dtype=PETSc.ScalarType))
+    mesh = _MESH[0] if _MESH[0] is not None else meshmod.build(case)
+    info, refusal, _ = memory.check(case, mesh, comm.size, ranks_on_node, allow, complex_build)
+    return info, refusal
+
+
+def _interrupted(exc, comm, path):
+    """One line and every rank down, after SIGTERM / SIGINT."""
+    line = (f"bie_mpi: error: stopped by {exc}; no partial output under {path!r}"
+            if path else f"bie_mpi: error: stopped by {exc}")
+    if comm is None or comm.size == 1:
+        print(line, file=sys.stderr, flush=True)
+        return exc.exit_status
+    if comm.rank != 0:  # give rank 0 the chance to say it once and take the job down
+        time.sleep(SIGNAL_GRACE)
+        line += f" (rank {comm.rank})"
+    print(line, file=sys.stderr, flush=True)
+    comm.Abort(exc.exit_status)
+    return exc.exit_status
 
 
 def main(argv=None):
@@ -33,33 +115,68 @@ def main(argv=None):
     parser.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                         help="override a case key (value parsed as YAML); may repeat")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing output file")
+    parser.add_argument("--allow-memory", action="store_true",
+                        help="run even when the memory estimate exceeds the available memory")
     args, petsc_args = parser.parse_known_args(argv)
     petsc_args = [a for a in petsc_args if a != "--"]
 
-    from mpi4py import MPI
-    comm = MPI.COMM_WORLD
-    verdict = _check(args) if comm.rank == 0 else None
-    case, problem = comm.bcast(verdict, root=0)
-    if problem:
-        if comm.rank == 0:
-            print(f"bie_mpi: error: {problem}", file=sys.stderr, flush=True)
-        return 2
-
-    import petsc4py
-    petsc4py.init([sys.argv[0]] + shlex.split(case["petsc_options"]) + petsc_args)
-    from .run import NotConverged, run
+    faults.install_signal_handlers()
+    comm, path = None, None
     try:
-        run(case, comm)
-    except NotConverged as exc:  # raised on every rank after the file was written
+        from mpi4py import MPI
+        comm = MPI.COMM_WORLD
+        node = comm.Split_type(MPI.COMM_TYPE_SHARED)
+        ranks_on_node = node.size
+        node.Free()
         if comm.rank == 0:
-            print(f"bie_mpi: error: {exc}", file=sys.stderr, flush=True)
-        return 3
-    except Exception as exc:  # one line, then take every rank down: a lone failing rank must not hang the rest
-        print(f"bie_mpi: error on rank {comm.rank}: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
-        if comm.size > 1:
-            comm.Abort(1)
-        return 1
-    return 0
+            try:
+                verdict = _check(args)
+            except Exception as exc:  # a bug in the check itself: still one line, every rank out
+                verdict = (None, f"internal error while checking the input: {type(exc).__name__}: {exc}", [])
+        else:
+            verdict = None
+        case, problem, notes = comm.bcast(verdict, root=0)
+        if problem:
+            if comm.rank == 0:
+                print(f"bie_mpi: error: {problem}", file=sys.stderr, flush=True)
+            return 2 if not problem.startswith("internal error") else 1
+        path = case["output"]["path"]
+        if comm.rank == 0:
+            for note in notes:
+                _warn(note)
+
+        import petsc4py
+        petsc4py.init([sys.argv[0]] + shlex.split(case["petsc_options"]) + petsc_args)
+        info, refusal = _memory(case, comm, ranks_on_node, args.allow_memory) if comm.rank == 0 else (None, None)
+        refusal = comm.bcast(refusal, root=0)
+        if refusal:
+            if comm.rank == 0:
+                print(f"bie_mpi: error: {refusal}", file=sys.stderr, flush=True)
+            return 2
+        if comm.rank == 0:
+            print(f"bie_mpi: {info}", flush=True)
+
+        from .run import NotConverged, run
+        status = 0
+        try:
+            faults.inject(comm)
+            run(case, comm)
+        except NotConverged as exc:  # raised on every rank after the file was written
+            if comm.rank == 0:
+                print(f"bie_mpi: error: {exc}", file=sys.stderr, flush=True)
+            status = 3
+        except Exception as exc:  # one line, then take every rank down: a lone failing rank must not hang the rest
+            print(f"bie_mpi: error on rank {comm.rank}: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
+            if comm.size > 1:
+                comm.Abort(1)
+            return 1
+        if comm.rank == 0:
+            unused = faults.unused_options_message(faults.unused_petsc_options())
+            if unused:
+                _warn(unused)
+        return status
+    except faults.Interrupted as exc:
+        return _interrupted(exc, comm, path)
 
 
 if __name__ == "__main__":

@@ -18,21 +18,65 @@ import numpy as np
 
 
 def check_writable(path, overwrite):
-    """One-line reason why `path` cannot be the output, or None."""
-    if os.path.exists(path) and not overwrite:
-        return f"output.path = {path!r}: exists; pass --overwrite to replace it"
-    folder = os.path.dirname(os.path.abspath(path))
+    """One-line reason why `path` cannot be the output, or None.
+
+    Besides the folder's permission bits, a probe file is created and removed next to `path` (the
+    way write() will), which catches read-only mounts, names too long, and root on NFS alike."""
+    try:
+        if os.path.isdir(path):
+            return f"output.path = {path!r}: is a folder"
+        if os.path.exists(path) and not overwrite:
+            return f"output.path = {path!r}: exists; pass --overwrite to replace it"
+        folder = os.path.dirname(os.path.abspath(path))
+    except ValueError as exc:  # e.g. an embedded NUL byte
+        return f"output.path = {path!r}: not a usable file name ({exc})"
     try:
         os.makedirs(folder, exist_ok=True)
     except OSError as exc:
         return f"output.path = {path!r}: cannot create folder {folder!r} ({exc.strerror})"
     if not os.access(folder, os.W_OK):
         return f"output.path = {path!r}: folder {folder!r} is not writable"
+    probe = f"{path}.tmp-{os.getpid()}"
+    try:
+        with open(probe, "wb"):
+            pass
+    except OSError as exc:
+        return f"output.path = {path!r}: cannot write in folder {folder!r} ({exc.strerror})"
+    finally:
+        try:
+            os.remove(probe)
+        except OSError:
+            pass
     return None
 
 
+def stale_temporaries(path):
+    """Temporary files `path`.tmp-PID left by runs that were killed (SIGKILL: no clean-up) and whose
+    process is gone; a live PID's file is never listed (another run may be writing it)."""
+    folder = os.path.dirname(os.path.abspath(path))
+    prefix = os.path.basename(path) + ".tmp-"
+    out = []
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return out
+    for name in names:
+        if not name.startswith(prefix) or not name[len(prefix):].isdigit():
+            continue
+        try:
+            os.kill(int(name[len(prefix):]), 0)
+        except ProcessLookupError:
+            out.append(os.path.join(folder, name))
+        except (PermissionError, OverflowError):
+            pass
+    return out
+
+
 def write(path, attrs, groups):
-    """Write root `attrs` and `groups` {name: (datasets dict, attrs dict)}; atomic rename at the end."""
+    """Write root `attrs` and `groups` {name: (datasets dict, attrs dict)}; atomic rename at the end.
+
+    On any exception (including faults.Interrupted after SIGTERM) the temporary file is removed, so
+    only a complete file ever appears under `path`."""
     tmp = f"{path}.tmp-{os.getpid()}"
     try:
         with h5py.File(tmp, "w") as f:

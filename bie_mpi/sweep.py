@@ -14,7 +14,7 @@ factorised once (harmonics.HarmonicSet, H_1 also unshifted for the no-contact ru
 projection loop reruns per kτ. Each task writes `task_NNNN.h5` atomically (output.write): a task
 whose file exists is finished and is skipped, so a killed sweep resumes where it stopped.
 
-Commands: `python -m bie_mpi.sweep list SPEC [--dry-run]`, `task SPEC ID` (under mpirun),
+Commands: `python -m bie_mpi.sweep list SPEC [--dry-run | --count]`, `task SPEC ID` (under mpirun),
 `run SPEC [--jobs N] [--ranks R]` (local runner), `merge SPEC OUT.h5`.
 """
 import argparse
@@ -23,12 +23,13 @@ import itertools
 import os
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
 import yaml
 
-from . import case as casemod
+from . import case as casemod, mesh as meshmod
 
 FRICTION_KEY = "friction"
 # Keys a merge may find different between tasks: the swept ones. Anything else must agree.
@@ -45,7 +46,10 @@ def _values(key, spec):
             raise SweepError(f"vary.{key}: empty list")
         return spec
     if isinstance(spec, dict) and set(spec) == {"start", "stop", "step"}:
-        start, stop, step = (float(spec[k]) for k in ("start", "stop", "step"))
+        try:
+            start, stop, step = (float(spec[k]) for k in ("start", "stop", "step"))
+        except (TypeError, ValueError):
+            raise SweepError(f"vary.{key} = {spec}: start, stop and step must be numbers") from None
         if step <= 0 or stop < start:
             raise SweepError(f"vary.{key} = {spec}: need step > 0 and stop >= start")
         n = int(np.floor((stop - start) / step + 1e-9)) + 1
@@ -70,11 +74,32 @@ def load_spec(path):
     folder = os.path.dirname(os.path.abspath(path))
     base = spec["base"]
     if isinstance(base, str):
-        with open(os.path.join(folder, base)) as fh:
-            base = yaml.safe_load(fh)
-    spec.setdefault("vary", {})
-    spec.setdefault(FRICTION_KEY, [None])
+        try:
+            with open(os.path.join(folder, base)) as fh:
+                base = yaml.safe_load(fh)
+        except OSError:
+            raise SweepError(f"sweep spec: base = {spec['base']!r}: case file not found "
+                             f"(relative to {folder})") from None
+        except yaml.YAMLError:
+            raise SweepError(f"sweep spec: base = {spec['base']!r}: malformed YAML") from None
+    if not isinstance(base, dict):
+        raise SweepError("sweep spec: base must be a case file name or a case mapping")
+    if spec.get("vary") is None:
+        spec["vary"] = {}
+    if not isinstance(spec["vary"], dict):
+        raise SweepError(f"sweep spec: vary = {spec['vary']!r}: must be a mapping of section.key to values")
+    for key in spec["vary"]:
+        if not isinstance(key, str) or len(key.split(".")) != 2:
+            raise SweepError(f"sweep spec: vary key {key!r}: must be section.key (e.g. load.k2a)")
+    frictions = spec.setdefault(FRICTION_KEY, [None])
+    if not isinstance(frictions, list) or not frictions or any(
+            f is not None and (isinstance(f, bool) or not isinstance(f, (int, float)) or f < 0) for f in frictions):
+        raise SweepError(f"sweep spec: friction = {frictions!r}: must be a non-empty list of k_tau >= 0 or null")
+    if len(set(frictions)) != len(frictions):
+        raise SweepError(f"sweep spec: friction = {frictions!r}: repeated value")
     spec.setdefault("output", "results/sweep")
+    if not isinstance(spec["output"], str) or not spec["output"]:
+        raise SweepError(f"sweep spec: output = {spec['output']!r}: must be a folder name")
     return spec, base, folder
 
 
@@ -115,7 +140,6 @@ def estimate(case, frictions):
     3 × 16 (2N)² bytes over the ranks. Time: assembly 2.0e-6 N² s per harmonic on 2 ranks and
     0.2 s per 1000 unknowns² of projection loop (penny, n_front 256, measured December 2026).
     """
-    from . import mesh as meshmod
     n = meshmod.build(case).n
     harmonics = max([1] + [case["contact"]["harmonics"] if f is not None else 1 for f in frictions])
     per = 3 * 16 * (2 * n) ** 2 / 2
@@ -246,16 +270,22 @@ def _runner(spec_path, spec, folder, jobs, ranks, only):
         while todo and len(running) < jobs:
             t = todo.pop(0)
             cmd = [mpirun, "-n", str(ranks), sys.executable, "-m", "bie_mpi.sweep", "task", spec_path, str(t)]
-            running.append((t, subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)))
+            errf = tempfile.TemporaryFile(mode="w+")
+            running.append((t, subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=errf, text=True), errf))
         time.sleep(0.2)
-        for t, proc in list(running):
+        for t, proc, errf in list(running):
             if proc.poll() is not None:
-                running.remove((t, proc))
-                err = proc.stderr.read()
+                running.remove((t, proc, errf))
+                errf.seek(0)
+                err = errf.read()
+                errf.close()
                 if proc.returncode:
                     failed.append(t)
+                    # the task's own message, not mpirun's trailing banner of dashes
+                    lines = [x for x in err.splitlines() if x.strip() and not x.startswith("---")]
+                    ours = [x for x in lines if x.startswith("bie_mpi")]
                     print(f"bie_mpi.sweep: task {t} failed (exit {proc.returncode}): "
-                          f"{err.strip().splitlines()[-1] if err.strip() else ''}", flush=True)
+                          f"{(ours or lines or [''])[-1].strip()}", flush=True)
                 else:
                     print(f"bie_mpi.sweep: task {t} done ({time.perf_counter() - t0:.0f} s)", flush=True)
     return 1 if failed else 0
@@ -265,7 +295,10 @@ def _parse_ids(text, n):
     ids = set()
     for part in text.split(","):
         lo, _, hi = part.partition("-")
-        ids.update(range(int(lo), int(hi or lo) + 1))
+        try:
+            ids.update(range(int(lo), int(hi or lo) + 1))
+        except ValueError:
+            raise SweepError(f"--tasks {text!r}: must be ids and ranges, e.g. 0-9,12") from None
     return sorted(i for i in ids if 0 <= i < n)
 
 
@@ -275,6 +308,7 @@ def main(argv=None):
     a = sub.add_parser("list", help="print the tasks (with --dry-run: memory and time estimates)")
     a.add_argument("spec")
     a.add_argument("--dry-run", action="store_true")
+    a.add_argument("--count", action="store_true", help="print only the number of tasks (for sbatch --array)")
     a = sub.add_parser("task", help="run one task (under mpirun); skipped when its file exists")
     a.add_argument("spec")
     a.add_argument("id", type=int)
@@ -290,12 +324,20 @@ def main(argv=None):
     try:
         spec, base, folder = load_spec(args.spec)
         todo = tasks(spec)
+        checked = set()
         for _, params in todo:                          # every task's case is checked before any work
             for f in spec[FRICTION_KEY]:
-                task_case(base, params, f)
-    except (SweepError, casemod.CaseError) as exc:
+                case = task_case(base, params, f)
+                geometry = (case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()))
+                if geometry not in checked:
+                    meshmod.build(case)
+                    checked.add(geometry)
+    except (SweepError, casemod.CaseError, meshmod.MeshError) as exc:
         print(f"bie_mpi.sweep: error: {exc}", file=sys.stderr)
         return 2
+    if args.cmd == "list" and args.count:
+        print(len(todo))
+        return 0
     if args.cmd == "list":
         total_s = 0.0
         for t, params in todo:
@@ -311,7 +353,11 @@ def main(argv=None):
             print(f"{len(todo)} tasks, ~{total_s / 3600:.2f} h on 2 ranks in all (estimate)")
         return 0
     if args.cmd == "run":
-        only = None if args.tasks is None else set(_parse_ids(args.tasks, len(todo)))
+        try:
+            only = None if args.tasks is None else set(_parse_ids(args.tasks, len(todo)))
+        except SweepError as exc:
+            print(f"bie_mpi.sweep: error: {exc}", file=sys.stderr)
+            return 2
         return _runner(args.spec, spec, folder, args.jobs, args.ranks, only)
     if args.cmd == "merge":
         try:

@@ -1,0 +1,106 @@
+"""Memory a case needs per rank, estimated before anything is assembled (rank 0, from the built mesh).
+
+What a rank holds for one harmonic (assembly.DenseSystem, harmonics.HarmonicSet), with the 2N×2N
+operator (2 unknowns per element, N = mesh.build(case).n) split by rows over the p ranks of its
+group, one *unit* = 16 B × (2N)² / p (this rank's rows as complex numbers):
+
+- the numpy rows block, kept for the products H·y: 1 unit (complex numpy in every build);
+- the PETSc matrix handed to KSP and its LU factor (MatGetFactor makes a second matrix): 2 × c units,
+  c = 1 in a complex build, 2 in a real build that embeds a complex problem (x + iy ↦ (x, y):
+  4 real entries of 8 B per complex entry), 1/2 for a real (static) problem in a real build;
+- while factorising on several ranks the MPIDense original lives next to its MATSCALAPACK copy
+  (+ c units, freed after LU); assembly temporaries (kernel values, the shifted copy) ≈ 1 unit.
+
+Peak per rank = BASE + unit × (K_g (1 + 2c) + c [p > 1] + 1), K_g = harmonics on the rank's group:
+1 without contact; with contact the resolved odd harmonics (elements per shear wavelength ≥
+contact.min_ppw, as HarmonicSet decides; the rest take the impedance closure and cost nothing) dealt
+to G = min(ranks, resolved) groups round-robin. At k2a = 0 every harmonic shares one rows block.
+Measured (complex build, 2 ranks, no contact): n_front 256 → 0.43 GB peak RSS per rank (estimate
+0.51 GB); n_front 384 → 1.70 GB (estimate 1.75 GB). The `-bie_mat_type aij` (MUMPS) route stores
+the dense matrix sparse and needs more than this estimate.
+
+The node total is the per-rank peak times the ranks sharing rank 0's node (MPI COMM_TYPE_SHARED),
+compared with MemAvailable from /proc/meminfo.
+"""
+import math
+
+import numpy as np
+
+# Interpreter, numpy, MPI, PETSc, mesh and operator tables per rank [B] (measured ~0.15 GB; rounded up).
+BASE = 0.2e9
+GB = 1e9
+
+
+def available_bytes(meminfo="/proc/meminfo"):
+    """MemAvailable of this node [B], or None where /proc/meminfo has no such line (not Linux)."""
+    try:
+        with open(meminfo) as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def resolved_harmonics(case, mesh):
+    """How many odd harmonics get an assembled, factorised system (as harmonics.HarmonicSet decides)."""
+    c = case["contact"]
+    if c is None:
+        return 1
+    k2a = case["load"]["k2a"]
+    orders = np.arange(1, 2 * c["harmonics"], 2)
+    if k2a == 0:
+        return len(orders)
+    h = math.sqrt(float(np.max(mesh.areas)))
+    ppw = 2 * np.pi / (orders * k2a * h)
+    return int(np.count_nonzero(ppw >= c["min_ppw"]))
+
+
+def estimate(case, mesh, ranks, complex_build=True):
+    """Peak bytes per rank (the worst rank) and what it is made of, as a dict."""
+    n_el = mesh.n
+    unknowns = 2 * n_el
+    k_res = resolved_harmonics(case, mesh)
+    k2a = case["load"]["k2a"]
+    contact = case["contact"] is not None
+    real_problem = k2a == 0  # the static operator is real; with contact the shift γλ_k is imaginary
+    shifted_complex = contact and case["contact"]["step"] > 0
+    if complex_build:
+        c = 1.0
+    elif real_problem and not shifted_complex:
+        c = 0.5
+    else:
+        c = 2.0
+    groups = max(1, min(ranks, k_res))
+    worst = 0.0
+    worst_kg, worst_p = 1, ranks
+    for color in range(groups):
+        p = len(range(color, ranks, groups))                 # ranks of this group (rank % groups == color)
+        k_g = len(range(color, k_res, groups)) if k_res else 0  # harmonics dealt to this group
+        unit = 16.0 * unknowns ** 2 / p
+        blocks = min(k_g, 1) if real_problem else k_g
+        units = (blocks + k_g * 2 * c + (c if p > 1 else 0.0) + 1.0) if k_g else 0.0
+        if unit * units > worst:
+            worst, worst_kg, worst_p = unit * units, k_g, p
+    return {"per_rank": BASE + worst, "unknowns": unknowns, "harmonics": k_res,
+            "harmonics_per_group": worst_kg, "ranks_per_group": worst_p, "groups": groups}
+
+
+def check(case, mesh, ranks, ranks_on_node, allow, complex_build=True, available=None):
+    """(info line, refusal or None): the estimate for the log, and a one-line refusal when the ranks
+    on this node need more than MemAvailable (None when allowed, or when the memory is unknown)."""
+    est = estimate(case, mesh, ranks, complex_build)
+    need = est["per_rank"] * ranks_on_node
+    avail = available_bytes() if available is None else available
+    what = (f"{est['unknowns']} complex unknowns per harmonic, {est['harmonics']} assembled harmonic(s), "
+            f"{est['harmonics_per_group']} per group of {est['ranks_per_group']} rank(s)")
+    info = (f"memory: about {est['per_rank'] / GB:.3g} GB per rank, {need / GB:.3g} GB for the "
+            f"{ranks_on_node} rank(s) on this node ({what}); "
+            + (f"{avail / GB:.3g} GB available" if avail else "available memory unknown"))
+    refusal = None
+    if avail and need > avail and not allow:
+        refusal = (f"memory: the case needs about {need / GB:.3g} GB on this node ({est['per_rank'] / GB:.3g} GB "
+                   f"per rank x {ranks_on_node} rank(s); {what}) but {avail / GB:.3g} GB is available "
+                   f"(MemAvailable); use a coarser mesh.n_front, more nodes, or pass --allow-memory")
+    return info, refusal, est
