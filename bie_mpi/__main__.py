@@ -132,7 +132,7 @@ def main(argv=None):
             try:
                 verdict = _check(args)
             except Exception as exc:  # a bug in the check itself: still one line, every rank out
-                verdict = (None, f"internal error while checking the input: {type(exc).__name__}: {exc}", [])
+                verdict = (None, f"internal error while checking the input: {faults.one_line(exc)}", [])
         else:
             verdict = None
         case, problem, notes = comm.bcast(verdict, root=0)
@@ -166,7 +166,7 @@ def main(argv=None):
                 print(f"bie_mpi: error: {exc}", file=sys.stderr, flush=True)
             status = 3
         except Exception as exc:  # one line, then take every rank down: a lone failing rank must not hang the rest
-            print(f"bie_mpi: error on rank {comm.rank}: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
+            print(f"bie_mpi: error on rank {comm.rank}: {faults.one_line(exc)}", file=sys.stderr, flush=True)
             if comm.size > 1:
                 comm.Abort(1)
             return 1

@@ -103,7 +103,8 @@ def _short(value, limit=80):
 
 def _name(key):
     """A section or key name as given (a non-string YAML key shown by its short repr)."""
-    return key if isinstance(key, str) else _short(key)
+    ok = isinstance(key, str) and key.isprintable() and 0 < len(key) <= 80
+    return key if ok else _short(key)
 
 
 def _suggest(name, names):
@@ -185,7 +186,7 @@ def validate(raw):
 def apply_override(raw, item):
     """Apply one `section.key=value` override (value parsed as YAML) to the raw case dict."""
     if "=" not in item:
-        raise CaseError(f"--set {item!r}: must be section.key=value")
+        raise CaseError(f"--set {_short(item)}: must be section.key=value")
     path, text = item.split("=", 1)
     parts = path.strip().split(".")
     try:
@@ -199,10 +200,10 @@ def apply_override(raw, item):
             raw[parts[0]] = {}
         sec = raw[parts[0]]
         if not isinstance(sec, dict):
-            raise CaseError(f"--set {item!r}: {parts[0]} is not a section")
+            raise CaseError(f"--set {_short(item)}: {_name(parts[0])} is not a section")
         sec[parts[1]] = value
     else:
-        raise CaseError(f"--set {item!r}: key must be section.key")
+        raise CaseError(f"--set {_short(item)}: key must be section.key")
     return raw
 
 

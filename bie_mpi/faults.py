@@ -19,6 +19,7 @@
 """
 import ctypes
 import os
+import re
 import signal
 
 import numpy as np
@@ -64,6 +65,17 @@ def inject(comm, stage="run"):
         return
     if comm.rank == int(rank):
         raise InjectedFault(f"injected fault ({FAULT_RANK_ENV}={rank}, stage {stage})")
+
+
+def one_line(exc):
+    """`Type: message` on one line; a multi-line message (PETSc's traceback) keeps its first and last lines."""
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    if len(lines) > 1:
+        last = re.sub(r"^\[\d+\]\s*", "", lines[-1])
+        text = f"{lines[0]}: {last}"
+    else:
+        text = lines[0] if lines else ""
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def _libpetsc():

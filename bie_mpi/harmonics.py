@@ -11,11 +11,27 @@ friction.TimeGrid.rate) are fixed for the whole run, so the same factorisations 
 projection iteration and every friction value. With γ = 0, S_k = H_k.
 At k2a = 0 every H_k is the static operator: its block is assembled once and reused.
 """
+import sys
 import time
 
 import numpy as np
 
+from . import faults
 from .assembly import DenseSystem
+
+
+def factor_checked(system, order, shift, comm):
+    """Factorise; name the harmonic if LU fails; warn (rank 0 of comm) when the 1-norm condition
+    estimate (faults.cond1_rows: 4 back-substitutions) exceeds faults.ILL_CONDITIONED."""
+    try:
+        system.factor()
+    except Exception as exc:
+        raise RuntimeError(f"harmonic k = {order}: LU failed: {faults.one_line(exc)}") from None
+    cond = faults.cond1_rows(system.block, system.lo * 2, shift, system.solve, comm)
+    msg = faults.conditioning_message(order, cond)
+    if msg and comm.rank == 0:
+        print(f"bie_mpi: {msg}", file=sys.stderr, flush=True)
+    return cond
 
 
 def odd_orders(count):
@@ -65,6 +81,7 @@ class HarmonicSet:
         if free and 0 not in self.resolved:
             raise ValueError("the first harmonic is not resolved by the mesh: no no-contact solution")
         self.timing = {"assembly": 0.0, "factorisation": 0.0}
+        self.condition = {}
         cache = {}
         for j in self.mine:
             op = ops[j]
@@ -73,7 +90,7 @@ class HarmonicSet:
             t0 = time.perf_counter()
             sys_ = DenseSystem(self.group, n_el, 2, cache[op.k2a], real_problem=(op.k2a == 0), shift=complex(shifts[j]))
             t1 = time.perf_counter()
-            sys_.factor()
+            self.condition[self.orders[j]] = factor_checked(sys_, self.orders[j], complex(shifts[j]), self.group)
             self.timing["assembly"] += t1 - t0
             self.timing["factorisation"] += time.perf_counter() - t1
             self.systems[j] = sys_
@@ -81,7 +98,7 @@ class HarmonicSet:
                 self.free_system = sys_
             elif free and j == 0:
                 self.free_system = DenseSystem(self.group, n_el, 2, cache[op.k2a], real_problem=(op.k2a == 0))
-                self.free_system.factor()
+                factor_checked(self.free_system, 1, 0.0, self.group)
             if log and self.group.rank == 0:
                 log(f"harmonic k = {self.orders[j]}: assembled and factorised on group {self.color} "
                     f"({op.points_per_wavelength():.1f} elements per wavelength)")

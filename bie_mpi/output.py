@@ -22,6 +22,8 @@ def check_writable(path, overwrite):
 
     Besides the folder's permission bits, a probe file is created and removed next to `path` (the
     way write() will), which catches read-only mounts, names too long, and root on NFS alike."""
+    if "\x00" in path:
+        return f"output.path = {path!r}: not a usable file name (embedded NUL byte)"
     try:
         if os.path.isdir(path):
             return f"output.path = {path!r}: is a folder"

@@ -13,7 +13,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from . import __version__, assembly, case as casemod, friction, mesh as meshmod, output
-from .harmonics import HarmonicSet, odd_orders
+from .harmonics import HarmonicSet, factor_checked, odd_orders
 from .material import Material
 from .operator import Operator
 from .sif import FrontStations, even_extrapolate, static_centre_slip, static_sif
@@ -91,10 +91,10 @@ def _no_contact(st, comm):
     comm.Barrier()
     t1 = time.perf_counter()
     log(comm, f"assembled {system.n}x{system.n} in {t1 - t0:.2f} s")
-    system.factor()
+    cond = factor_checked(system, 1, 0.0, comm)
     comm.Barrier()
     t2 = time.perf_counter()
-    log(comm, f"factorised in {t2 - t1:.2f} s")
+    log(comm, f"factorised in {t2 - t1:.2f} s (1-norm condition estimate {cond:.3g})")
     du = system.solve(op.load(1.0)).reshape(-1, 2)
     t3 = time.perf_counter()
     system.destroy()

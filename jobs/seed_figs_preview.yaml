@@ -1,4 +1,4 @@
-# Preview of the seed's Figs 3-6 on a coarser mesh (n_front 176: static errors about 1 %, see README): |K_II/K_st| at beta = 0 and |K_III/K_st| at beta = 90 deg against k2a,
+# Preview of the seed's Figs 3-6 on a coarser mesh (n_front 176, k2a step 0.2: static errors about 1 %, see README): |K_II/K_st| at beta = 0 and |K_III/K_st| at beta = 90 deg against k2a,
 # a/b = 1 and 2, curves: no contact, k_tau = 0.02 and 0.3 (q_n = 1, tau = 1: g/tau = k_tau).
 # One task per (b, k2a): its three friction values share the assembled and factorised harmonics.
 #   python -m bie_mpi.sweep list jobs/seed_figs.yaml --dry-run
@@ -8,7 +8,7 @@
 base: ../cases/penny.yaml
 vary:
   crack.b: [1.0, 0.5]
-  load.k2a: {start: 0.0, stop: 6.0, step: 0.1}
+  load.k2a: {start: 0.0, stop: 6.0, step: 0.2}
   mesh.n_front: [176]
 friction: [null, 0.02, 0.3]
 output: ../results/seed_figs_preview

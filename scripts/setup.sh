@@ -49,6 +49,9 @@ DEBIAN_CORE=(python3-petsc4py-complex python3-petsc4py-real python3-mpi4py pytho
              python3-matplotlib python3-yaml python3-scipy python3-venv
              python3-setuptools python3-wheel)
 DEBIAN_TEST=(python3-pytest python3-mpmath python3-hypothesis)
+# SLURM for tests/test_slurm.py (a one-node cluster on localhost, scripts/slurm_localhost.sh); installed
+# with the rest when missing (root only); if Debian has none of them the test skips (not fatal here).
+DEBIAN_SLURM=(slurm-wlm munge libpmix-dev)
 # PyPI fallbacks (pure Python; none of them depends on numpy).
 declare -A PIP_FALLBACK=(
     [python3-pytest]='pytest>=7.2,<9'
@@ -114,7 +117,7 @@ else
     [ -x "$PY" ] || die "no petsc4py-capable python3 on PATH and no /usr/bin/python3"
     log "route: Debian packages with $PY"
     missing=()
-    for p in "${DEBIAN_CORE[@]}" "${DEBIAN_TEST[@]}"; do
+    for p in "${DEBIAN_CORE[@]}" "${DEBIAN_TEST[@]}" "${DEBIAN_SLURM[@]}"; do
         pkg_installed "$p" || missing+=("$p")
     done
     core_ok=1; debian_imports_ok || core_ok=0
@@ -134,6 +137,8 @@ else
             elif [ -n "${PIP_FALLBACK[$p]:-}" ]; then
                 warn "Debian has no package $p: will pip-install '${PIP_FALLBACK[$p]}' into the venv"
                 PIP_EXTRA+=("${PIP_FALLBACK[$p]}")
+            elif printf '%s\n' "${DEBIAN_SLURM[@]}" | grep -qxF "$p"; then
+                warn "Debian has no package $p: the SLURM test (tests/test_slurm.py) will skip"
             else
                 die "Debian has no package $p and there is no safe PyPI fallback for it"
             fi
@@ -146,7 +151,7 @@ else
         debian_imports_ok || die "Debian packages installed but petsc4py/mpi4py/h5py/yaml/scipy/matplotlib still fail to import under both PETSC_DIRs"
     elif [ "$core_ok" -eq 0 ]; then
         echo "[setup] ERROR: the Debian PETSc stack is missing and we are not root. Ask an admin to run:" >&2
-        echo "  sudo apt-get update && sudo apt-get install -y ${DEBIAN_CORE[*]} ${DEBIAN_TEST[*]}" >&2
+        echo "  sudo apt-get update && sudo apt-get install -y ${DEBIAN_CORE[*]} ${DEBIAN_TEST[*]} ${DEBIAN_SLURM[*]}" >&2
         exit 1
     else
         # Not root, core stack fine, only test/build helpers missing: PyPI fallbacks.

@@ -37,17 +37,31 @@ stop_daemons() {
         timeout 10 scancel --quiet --user "$(id -un)" >/dev/null 2>&1 || true   # only this cluster's jobs
         sleep 0.5
     fi
-    local name pid i
+    local name pid i alive
+    # TERM to all daemons we started at once (munged last would only matter for new requests), then wait.
+    declare -A pids=()
     for name in slurmd slurmctld munged; do
         [ -f "$PIDS/$name" ] || continue
         pid=$(cat "$PIDS/$name")
         if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then
+            pids[$name]=$pid
             kill -TERM "$pid" 2>/dev/null || true
-            for i in $(seq 1 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-            kill -0 "$pid" 2>/dev/null && { kill -KILL "$pid" 2>/dev/null || true; log "$name ($pid) killed"; } \
-                || log "$name ($pid) stopped"
         fi
         rm -f "$PIDS/$name"
+    done
+    for i in $(seq 1 100); do
+        alive=0
+        for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
+        [ "$alive" -eq 0 ] && break
+        sleep 0.1
+    done
+    for name in "${!pids[@]}"; do
+        pid=${pids[$name]}
+        if kill -0 "$pid" 2>/dev/null; then
+            kill -KILL "$pid" 2>/dev/null || true; log "$name ($pid) killed after 10 s"
+        else
+            log "$name ($pid) stopped"
+        fi
     done
 }
 

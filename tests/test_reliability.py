@@ -50,7 +50,7 @@ def bad_cases(tmp):
     existing.write_bytes(b"old result")
     s = lambda *kv: [ok] + [x for item in kv for x in ("--set", item)]  # noqa: E731
     return {
-        "case file missing": ([str(tmp / "nope.yaml")], "nope.yaml: not found", "no such file"),
+        "case file missing": ([str(tmp / "nope.yaml")], "nope.yaml': not found", "no such file"),
         "malformed YAML": ([_write(tmp, "bad.yaml", "material: {E: 1.0, nu: 0.25\ncrack: [\n")],
                            "malformed YAML at line", "unbalanced brackets"),
         "YAML not a mapping": ([_write(tmp, "list.yaml", "- 1\n- 2\n")], "must be a mapping", "a list"),
@@ -167,6 +167,19 @@ def test_exception_on_rank1_aborts_all(tmp_path):
 
 @pytest.mark.mpi
 @pytest.mark.skipif(not has_mpirun(), reason="mpirun not found")
+def test_petsc_error_is_one_line(tmp_path):
+    """A PETSc error (here: LU asked of MPIDense itself, which PETSc 3.18 lacks) is one line per rank."""
+    res, out = _small(tmp_path, extra=["-bie_mat_type", "dense"], timeout=BAD_TIMEOUT)
+    assert res.returncode != 0
+    lines = _error_lines(res.stderr)
+    assert lines and all("Error: error code" in ln and "does not support matrix type mpidense" in ln
+                         for ln in lines if "error on rank" in ln), res.stderr
+    assert not [ln for ln in res.stderr.splitlines() if ln.startswith("[0] ") or ln.startswith("[1] ")], res.stderr
+    assert not out.exists()
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(not has_mpirun(), reason="mpirun not found")
 def test_exception_in_input_check(tmp_path):
     """An unexpected exception inside rank 0's input check: one line, every rank exits, status 1."""
     res, out = _small(tmp_path, env={"BIE_MPI_FAULT_RANK": "0", "BIE_MPI_FAULT_STAGE": "check"},
@@ -181,7 +194,7 @@ def test_exception_in_input_check(tmp_path):
 @pytest.mark.skipif(not has_mpirun(), reason="mpirun not found")
 def test_warnings_coarse_mesh_and_unused_petsc_option(tmp_path):
     """k2a = 40 on n_front 64 (1.4 elements per wavelength) warns and runs; -ksp_typo is reported unused."""
-    res, out = _small(tmp_path, extra=["--set", "load.k2a=40", "-ksp_typo", "gmres", "-bie_mat_type", "dense"])
+    res, out = _small(tmp_path, extra=["--set", "load.k2a=40", "-ksp_typo", "gmres", "-bie_mat_type", "scalapack"])
     assert res.returncode == 0, res.stderr
     warn = [ln for ln in res.stderr.splitlines() if ln.startswith("bie_mpi: WARNING")]
     assert len(warn) == 2, res.stderr
@@ -223,11 +236,9 @@ def _children(pid):
     return out
 
 
-@pytest.mark.mpi
-@pytest.mark.skipif(not has_mpirun(), reason="mpirun not found")
-def test_sigterm_mid_run_then_rerun(tmp_path):
-    """SIGTERM to mpirun's process group during assembly of a ~20–60 s run: it stops within 30 s,
-    nothing under the final name, no temporary file; a re-run (small mesh) completes."""
+def _sigterm_run(tmp_path, delay=1.0):
+    """Start the n_front 384 run, wait for "elements" on stdout, SIGTERM mpirun's process group after
+    `delay` s; return (exit status, seconds to stop, stdout after the signal, stderr, rank pids)."""
     out = tmp_path / "result.h5"
     cmd = [mpirun_executable(), "-n", "2", "--oversubscribe", python_executable(), "-m", "bie_mpi",
            str(REPO_ROOT / "cases" / "penny.yaml"), "--set", "mesh.n_front=384", "--set", f"output.path={out}"]
@@ -243,7 +254,7 @@ def test_sigterm_mid_run_then_rerun(tmp_path):
                 break
             assert time.monotonic() < deadline, "".join(seen)
         ranks = _children(proc.pid)
-        time.sleep(1.0)  # inside the assembly
+        time.sleep(delay)  # inside the assembly
         os.killpg(proc.pid, signal.SIGTERM)
         t0 = time.monotonic()
         rest, err = proc.communicate(timeout=STOP_TIMEOUT)
@@ -257,7 +268,17 @@ def test_sigterm_mid_run_then_rerun(tmp_path):
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
-    assert proc.returncode != 0
+    return proc.returncode, stopped, rest, err, ranks
+
+
+@pytest.mark.mpi
+@pytest.mark.skipif(not has_mpirun(), reason="mpirun not found")
+def test_sigterm_mid_run_then_rerun(tmp_path):
+    """SIGTERM to mpirun's process group during assembly of a ~20–60 s run: it stops within 30 s,
+    nothing under the final name, no temporary file; a re-run (small mesh) completes."""
+    out = tmp_path / "result.h5"
+    status, stopped, rest, err, ranks = _sigterm_run(tmp_path)
+    assert status != 0
     assert stopped < STOP_TIMEOUT
     assert "wrote" not in rest
     lines = _error_lines(err)
@@ -378,7 +399,7 @@ def test_check_writable_probe(tmp_path):
 def _doc_rows(tmp):
     """Run the bad cases and faults; return markdown table rows of what happened."""
     rows = []
-    for name, (argv, fragment, what) in bad_cases(tmp).items():
+    for name in bad_cases(tmp):
         folder = tmp / f"d{len(rows):02d}"
         folder.mkdir()
         argv, fragment, what = bad_cases(folder)[name]
@@ -388,17 +409,65 @@ def _doc_rows(tmp):
     return rows
 
 
+def _fault_rows(tmp):
+    rows = []
+
+    def row(name, what, folder, res_or_none, took, status=None, lines=None, extra=""):
+        res = res_or_none
+        status = res.returncode if status is None else status
+        lines = [ln for ln in (res.stderr if res else lines).splitlines()
+                 if ln.startswith("bie_mpi: error") or ln.startswith("bie_mpi: WARNING")]
+        left = "none" if not list(folder.rglob("*.tmp-*")) else "TEMPORARY LEFT"
+        final = "written" if (folder / "result.h5").exists() else "none"
+        shown = "<br>".join(f"`{ln}`" for ln in lines) or "(none)"
+        rows.append(f"| {name} | {what} | {status} | {shown} | {final} / {left} | {took:.1f} s{extra} |")
+
+    for name, what, extra, env in (
+        ("exception on rank 1", "BIE_MPI_FAULT_RANK=1 (raises after PETSc init)", [], {"BIE_MPI_FAULT_RANK": "1"}),
+        ("exception in the input check", "BIE_MPI_FAULT_RANK=0 BIE_MPI_FAULT_STAGE=check", [],
+         {"BIE_MPI_FAULT_RANK": "0", "BIE_MPI_FAULT_STAGE": "check"}),
+        ("PETSc error", "-bie_mat_type dense on 2 ranks (no LU for MPIDense)", ["-bie_mat_type", "dense"], None),
+        ("coarse mesh, unknown option", "load.k2a=40 on n_front 64; -ksp_typo gmres",
+         ["--set", "load.k2a=40", "-ksp_typo", "gmres"], None),
+        ("memory", "mesh.n_front=1024 (~80 GB per rank)", ["--set", "mesh.n_front=1024"], None),
+    ):
+        folder = tmp / f"f{len(rows):02d}"
+        folder.mkdir()
+        t0 = time.perf_counter()
+        res, out = _small(folder, extra=extra, env=env, timeout=BAD_TIMEOUT)
+        row(name, what, folder, res, time.perf_counter() - t0)
+    folder = tmp / "sigterm"
+    folder.mkdir()
+    status, stopped, rest, err, ranks = _sigterm_run(folder)
+    row("SIGTERM mid-run", "kill -TERM to mpirun's group 1 s into the assembly of n_front 384", folder, None,
+        stopped, status=status, lines=err, extra=" to stop")
+    t0 = time.perf_counter()
+    res = run_mpi(2, [str(REPO_ROOT / "cases" / "penny.yaml"), "--set", "mesh.n_front=64",
+                      "--set", f"output.path={folder / 'result.h5'}"], timeout=RUN_TIMEOUT, cwd=folder)
+    row("re-run after SIGTERM", "same output path, n_front 64", folder, res, time.perf_counter() - t0)
+    return rows
+
+
+def _replace(text, tag, table):
+    start, end = f"<!-- {tag}:start -->", f"<!-- {tag}:end -->"
+    head, rest = text.split(start, 1)
+    return head + start + "\n" + table + "\n" + end + rest.split(end, 1)[1]
+
+
 def write_docs():
     import tempfile
     from pathlib import Path
     with tempfile.TemporaryDirectory() as d:
-        rows = _doc_rows(Path(d))
+        bad = _doc_rows(Path(d) / "bad") if (Path(d) / "bad").mkdir() is None else None
+        fault = _fault_rows(Path(d) / "faults") if (Path(d) / "faults").mkdir() is None else None
     doc = REPO_ROOT / "docs" / "reliability.md"
     text = doc.read_text()
-    start, end = "<!-- bad-inputs:start -->", "<!-- bad-inputs:end -->"
-    table = "\n".join(["| case | what was wrong | exit | the one stderr line | wall |", "|---|---|---|---|---|", *rows])
-    head, rest = text.split(start, 1)
-    doc.write_text(head + start + "\n" + table + "\n" + end + rest.split(end, 1)[1])
+    text = _replace(text, "bad-inputs", "\n".join(
+        ["| case | what was wrong | exit | the one stderr line | wall |", "|---|---|---|---|---|", *bad]))
+    text = _replace(text, "faults", "\n".join(
+        ["| fault | how injected | exit (mpirun) | bie_mpi lines on stderr | final file / temporaries | wall |",
+         "|---|---|---|---|---|---|", *fault]))
+    doc.write_text(text)
 
 
 if __name__ == "__main__":
