@@ -32,6 +32,7 @@ N_TASKS = 4
 CMD_TIMEOUT = 120          # list / merge / figures: seconds at most
 SWEEP_TIMEOUT = 300        # a whole local sweep (~15 s here)
 FIRST_FILE_TIMEOUT = 120   # the first task file of the interrupted run (~3 s here)
+ORPHAN_TIMEOUT = 15        # a rank of the killed task must be gone by then (< 1 s here)
 # The same tasks on the same rank count are the same floating-point operations: equal to round-off.
 MERGE_TOL = 1e-12
 CURVE_DATA = ("k2a", "KII_over_static_beta0", "KIII_over_static_beta90")
@@ -106,8 +107,10 @@ def resumed(tmp_path_factory):
         assert killed.poll() is None, "the sweep finished before it could be killed"
         os.killpg(killed.pid, signal.SIGKILL)          # runner, mpirun and the running task
         killed.wait(timeout=30)
-        time.sleep(0.5)
-        escaped = _pids_of(spec_k)
+        # mpirun's ranks live in their own process groups: they end when they lose mpirun (~1 s).
+        deadline = time.monotonic() + ORPHAN_TIMEOUT
+        while (escaped := _pids_of(spec_k)) and time.monotonic() < deadline:
+            time.sleep(0.2)
         for pid in escaped:                            # our own children, by pid
             os.kill(pid, signal.SIGKILL)
         after_kill = {p.name: os.stat(p) for p in _task_files(spec_k.parent)}
