@@ -178,6 +178,9 @@ def validate(raw):
                 case[sec][key] = default
             else:
                 case[sec][key] = _coerce(f"{sec}.{key}", given[key], typ, check, allowed)
+    rows, rings = case["solver"]["sif_rows"], case["mesh"]["band_rings"]
+    if rows > rings:
+        raise CaseError(f"solver.sif_rows = {rows}: must be <= mesh.band_rings = {rings} (the SIF reads band rows)")
     if case["crack"]["b"] > case["crack"]["a"]:
         raise CaseError(f"crack.b = {case['crack']['b']!r}: must be <= crack.a = {case['crack']['a']!r} (a is the major semi-axis)")
     return case
