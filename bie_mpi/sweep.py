@@ -302,6 +302,24 @@ def _parse_ids(text, n):
     return sorted(i for i in ids if 0 <= i < n)
 
 
+def _check_spec(path):
+    """(spec, base, folder, tasks) with every task's case and mesh checked, or a one-line message."""
+    try:
+        spec, base, folder = load_spec(path)
+        todo = tasks(spec)
+        checked = set()
+        for _, params in todo:
+            for f in spec[FRICTION_KEY]:
+                case = task_case(base, params, f)
+                geometry = (case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()))
+                if geometry not in checked:
+                    meshmod.build(case)
+                    checked.add(geometry)
+    except (SweepError, casemod.CaseError, meshmod.MeshError) as exc:
+        return str(exc)
+    return spec, base, folder, todo
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(prog="python -m bie_mpi.sweep", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -321,20 +339,20 @@ def main(argv=None):
     a.add_argument("spec")
     a.add_argument("out")
     args = p.parse_args(argv)
-    try:
-        spec, base, folder = load_spec(args.spec)
-        todo = tasks(spec)
-        checked = set()
-        for _, params in todo:                          # every task's case is checked before any work
-            for f in spec[FRICTION_KEY]:
-                case = task_case(base, params, f)
-                geometry = (case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()))
-                if geometry not in checked:
-                    meshmod.build(case)
-                    checked.add(geometry)
-    except (SweepError, casemod.CaseError, meshmod.MeshError) as exc:
-        print(f"bie_mpi.sweep: error: {exc}", file=sys.stderr)
+    comm = None
+    if args.cmd == "task":                               # under mpirun: rank 0 checks, all ranks follow
+        import petsc4py
+        petsc4py.init([sys.argv[0]])
+        from mpi4py import MPI
+        comm = MPI.COMM_WORLD
+    verdict = _check_spec(args.spec) if comm is None or comm.rank == 0 else None
+    if comm is not None:
+        verdict = comm.bcast(verdict, root=0)
+    if isinstance(verdict, str):
+        if comm is None or comm.rank == 0:
+            print(f"bie_mpi.sweep: error: {verdict}", file=sys.stderr)
         return 2
+    spec, base, folder, todo = verdict
     if args.cmd == "list" and args.count:
         print(len(todo))
         return 0
@@ -366,18 +384,16 @@ def main(argv=None):
             print(f"bie_mpi.sweep: error: {exc}", file=sys.stderr)
             return 2
         return 0
-    import petsc4py
-    petsc4py.init([sys.argv[0]])
-    from mpi4py import MPI
     if not 0 <= args.id < len(todo):
-        print(f"bie_mpi.sweep: error: task {args.id}: must be in 0..{len(todo) - 1}", file=sys.stderr)
+        if comm.rank == 0:
+            print(f"bie_mpi.sweep: error: task {args.id}: must be in 0..{len(todo) - 1}", file=sys.stderr)
         return 2
     try:
-        run_task(spec, base, folder, args.id, MPI.COMM_WORLD)
+        run_task(spec, base, folder, args.id, comm)
     except Exception as exc:
-        print(f"bie_mpi.sweep: error on rank {MPI.COMM_WORLD.rank}: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
-        if MPI.COMM_WORLD.size > 1:
-            MPI.COMM_WORLD.Abort(1)
+        print(f"bie_mpi.sweep: error on rank {comm.rank}: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
+        if comm.size > 1:
+            comm.Abort(1)
         return 1
     return 0
 
