@@ -53,7 +53,7 @@ class Setting:
         self.stations = FrontStations(self.mesh, self.sv["sif_rows"])
         self.order = np.argsort(self.stations.beta)
         self.beta = self.stations.beta[self.order]
-        self.static = [s for s in static_sif(self.beta, self.b / self.a, self.mat.nu)]
+        self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
 
     def operator(self, k=1):
         return Operator(self.mesh, k * self.k2a, self.mat.nu, kernel=self.sv["kernel"],
