@@ -57,9 +57,6 @@ def _check(args):
     try:
         case = casemod.load_case(args.case, args.set)
         mesh = meshmod.build(case)
-        rows, rings = case["solver"]["sif_rows"], case["mesh"]["band_rings"]
-        if rows > rings:
-            raise casemod.CaseError(f"solver.sif_rows = {rows}: must be <= mesh.band_rings = {rings}")
     except (casemod.CaseError, meshmod.MeshError) as exc:
         return None, str(exc), []
     problem = output.check_writable(case["output"]["path"], args.overwrite)
