@@ -271,6 +271,18 @@ def _sigterm_run(tmp_path, delay=1.0):
     return proc.returncode, stopped, rest, err, ranks
 
 
+# Seconds a rank may take to exit after mpirun returned: faults.py's 3 s wait plus MPI teardown.
+RANK_EXIT_GRACE = 15.0
+
+
+def _proc_state(pid):
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().split()[2]
+    except OSError:
+        return None
+
+
 @pytest.mark.mpi
 @pytest.mark.skipif(not has_mpirun(), reason="mpirun not found")
 def test_sigterm_mid_run_then_rerun(tmp_path):
@@ -286,8 +298,13 @@ def test_sigterm_mid_run_then_rerun(tmp_path):
     assert "Traceback" not in err
     assert not out.exists()
     assert not list(tmp_path.rglob("*.tmp-*"))
-    for pid in ranks:  # every rank is gone
-        assert not os.path.exists(f"/proc/{pid}") or open(f"/proc/{pid}/stat").read().split()[2] == "Z"
+    # every rank is gone: a rank other than 0 waits up to 3 s for rank 0 before it exits (faults.py),
+    # so allow RANK_EXIT_GRACE seconds after mpirun has returned
+    deadline = time.monotonic() + RANK_EXIT_GRACE
+    alive = lambda pid: os.path.exists(f"/proc/{pid}") and _proc_state(pid) not in ("Z", None)
+    while any(alive(pid) for pid in ranks) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not [pid for pid in ranks if alive(pid)]
     res = run_mpi(2, [str(REPO_ROOT / "cases" / "penny.yaml"), "--set", "mesh.n_front=64",
                       "--set", f"output.path={out}"], timeout=RUN_TIMEOUT, cwd=tmp_path)
     assert res.returncode == 0, res.stderr
