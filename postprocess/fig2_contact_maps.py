@@ -27,6 +27,8 @@ import sys
 
 import numpy as np
 
+from h5input import InputError, open_h5
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
@@ -41,23 +43,12 @@ VERTEX_ROUND = 9
 PROG = "fig2_contact_maps"
 
 
-class InputError(Exception):
-    """A file this figure cannot be drawn from; str() is the one-line message."""
-
-
 def load(path):
     """Read a contact result: dict with the whole-crack polygons and fields at all samples."""
-    import h5py
     import yaml
     from bie_mpi import case as casemod, mesh as meshmod
 
-    if not os.path.isfile(path):
-        raise InputError(f"{path}: no such file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError:
-        raise InputError(f"{path}: not an HDF5 file") from None
-    with f:
+    with open_h5(path) as f:
         if "case" not in f.attrs or "mesh" not in f:
             raise InputError(f"{path}: not a bie_mpi result (no root attribute 'case' or no /mesh group)")
         text = f.attrs["case"]

@@ -22,6 +22,8 @@ import sys
 
 import numpy as np
 
+from h5input import InputError, open_h5
+
 PROG = "figs3to6"
 # (figure number, a/b, dataset, y label, beta text, file stem)
 FIGURES = [
@@ -39,10 +41,6 @@ DPI = 120
 FIGSIZE = (5.0, 3.6)   # inches: 600 x 432 px at 120 dpi
 
 
-class InputError(Exception):
-    """A file the figures cannot be drawn from; str() is the one-line message."""
-
-
 def _friction(label):
     if label == "no_contact":
         return None
@@ -53,14 +51,7 @@ def _friction(label):
 
 def load(path):
     """{a/b: {friction (None = no contact): dict of arrays}} from a merged sweep file."""
-    import h5py
-    if not os.path.isfile(path):
-        raise InputError(f"{path}: not found")
-    try:
-        f = h5py.File(path, "r")
-    except OSError:
-        raise InputError(f"{path}: not an HDF5 file") from None
-    with f:
+    with open_h5(path) as f:
         if "curves" not in f or not len(f["curves"]):
             raise InputError(f"{path}: no /curves group: not a merged sweep file "
                              f"(make one with python -m bie_mpi.sweep merge SPEC OUT.h5)")

@@ -25,11 +25,12 @@ EXTRAP_TOL = 1e-12
 
 # --- static references -------------------------------------------------------------------------
 
-def test_static_penny_readme_values():
-    k2, _ = static_sif(0.0, 1.0, NU)
-    _, k3 = static_sif(np.pi / 2, 1.0, NU)
-    assert abs(k2 - 1.289576) < README_TOL
-    assert abs(k3 - (-0.967182)) < README_TOL
+@pytest.mark.parametrize("aspect, kii0, kiii90", [(1.0, 1.289576, -0.967182), (0.5, 0.897827, -0.952289)])
+def test_static_readme_values(aspect, kii0, kiii90):
+    k2, _ = static_sif(0.0, aspect, NU)
+    _, k3 = static_sif(np.pi / 2, aspect, NU)
+    assert abs(k2 - kii0) < README_TOL
+    assert abs(k3 - kiii90) < README_TOL
 
 
 def test_static_penny_closed_form_all_angles():
@@ -38,13 +39,6 @@ def test_static_penny_closed_form_all_angles():
     c = 4 / np.sqrt(np.pi) / (2 - NU)
     np.testing.assert_allclose(k2, c * np.cos(th), atol=1e-14)
     np.testing.assert_allclose(k3, -(1 - NU) * c * np.sin(th), atol=1e-14)
-
-
-def test_static_ellipse_a2_readme_values():
-    k2, _ = static_sif(0.0, 0.5, NU)
-    _, k3 = static_sif(np.pi / 2, 0.5, NU)
-    assert abs(k2 - 0.897827) < README_TOL
-    assert abs(k3 - (-0.952289)) < README_TOL
 
 
 def test_static_ellipse_a2_from_elliptic_integrals():
