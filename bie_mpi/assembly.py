@@ -35,6 +35,11 @@ def embed_real(block):
     return out.reshape(2 * m, 2 * n)
 
 
+def lu_flops(n):
+    """Floating-point operations of the LU of an n × n PETSc matrix: (8/3) n³ complex, (2/3) n³ real."""
+    return (8.0 / 3.0 if COMPLEX else 2.0 / 3.0) * float(n) ** 3
+
+
 class DenseSystem:
     """A distributed dense system (H + s I) x = b: assembled once, factorised once, solved many times.
 

@@ -22,11 +22,14 @@ from .assembly import DenseSystem
 
 def factor_checked(system, order, shift, comm):
     """Factorise; name the harmonic if LU fails; warn (rank 0 of comm) when the 1-norm condition
-    estimate (faults.cond1_rows: 4 back-substitutions) exceeds faults.ILL_CONDITIONED."""
+    estimate (faults.cond1_rows: 4 back-substitutions) exceeds faults.ILL_CONDITIONED.
+    The LU alone takes system.lu_seconds (the estimate is not included)."""
+    t0 = time.perf_counter()
     try:
         system.factor()
     except Exception as exc:
         raise RuntimeError(f"harmonic k = {order}: LU failed: {faults.one_line(exc)}") from None
+    system.lu_seconds = time.perf_counter() - t0
     cond = faults.cond1_rows(system.block, system.lo * 2, shift, system.solve, comm)
     msg = faults.conditioning_message(order, cond)
     if msg and comm.rank == 0:
@@ -81,6 +84,7 @@ class HarmonicSet:
         if free and 0 not in self.resolved:
             raise ValueError("the first harmonic is not resolved by the mesh: no no-contact solution")
         self.timing = {"assembly": 0.0, "factorisation": 0.0}
+        self.per_harmonic = {}  # order → {"assembly", "lu", "unknowns"} on this group (bench.py)
         self.condition = {}
         cache = {}
         for j in self.mine:
@@ -93,6 +97,8 @@ class HarmonicSet:
             self.condition[self.orders[j]] = factor_checked(sys_, self.orders[j], complex(shifts[j]), self.group)
             self.timing["assembly"] += t1 - t0
             self.timing["factorisation"] += time.perf_counter() - t1
+            self.per_harmonic[self.orders[j]] = {"assembly": t1 - t0, "lu": sys_.lu_seconds, "unknowns": sys_.n,
+                                                 "ranks": self.group.size}
             self.systems[j] = sys_
             if free and j == 0 and shifts[0] == 0:
                 self.free_system = sys_

@@ -98,7 +98,9 @@ def _no_contact(st, comm):
     du = system.solve(op.load(1.0)).reshape(-1, 2)
     t3 = time.perf_counter()
     system.destroy()
-    return no_contact_groups(st, du), {"assembly": t1 - t0, "factorisation": t2 - t1, "solve": t3 - t2}
+    return no_contact_groups(st, du), {"assembly": t1 - t0, "factorisation": t2 - t1, "lu": system.lu_seconds,
+                                       "lu_gflops": assembly.lu_flops(system.n) / system.lu_seconds / 1e9,
+                                       "solve": t3 - t2}
 
 
 def no_contact_groups(st, du):

@@ -1,0 +1,69 @@
+"""bie_mpi.bench on tiny meshes: the driver starts its workers under mpirun (1 and 2 ranks, quarter and
+full crack), fits growth exponents and writes the JSON the issue names. Figures are not judged here
+(speed is measured by hand, not in tests); the structure, the flop accounting and the physics of what
+the workers solved are."""
+import json
+
+import pytest
+
+from mpi_util import has_scalar, mpi_env, mpirun_executable, python_executable, run_command, skip_reason
+
+pytestmark = pytest.mark.skipif(not has_scalar("complex"), reason=skip_reason("complex"))
+
+HEADLINE = ("gemm_gflops", "lu_gflops", "assembly_s", "factor_s", "iteration_s", "total_s", "n_unknowns", "ranks")
+# The smallest meshes the default band (4 rings) allows; ~40 s for the whole bench here.
+SIZES, FULL = "56,64,72,80", "56"
+
+
+@pytest.fixture(scope="module")
+def bench(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench") / "bench.json"
+    env = mpi_env("complex", {"BIE_MPIRUN": mpirun_executable()})
+    proc = run_command([python_executable(), "-m", "bie_mpi.bench", "--sizes", SIZES, "--ranks", "1,2",
+                        "--full-sizes", FULL, "--json", out], env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return json.loads(out.read_text()), proc.stdout
+
+
+def test_headline_keys(bench):
+    res, stdout = bench
+    for key in HEADLINE:
+        assert key in res and res[key] > 0, key
+    assert res["ranks"] == 2 and res["n_front"] == 80
+    assert "headline (2 ranks" in stdout
+
+
+def test_every_configuration_ran(bench):
+    res, _ = bench
+    got = {(r["ranks"], r["n_front"], r["symmetry"]) for r in res["runs"]}
+    want = {(r, s, "quarter") for r in (1, 2) for s in (56, 64, 72, 80)} | {(2, 56, "full")}
+    assert got == want
+
+
+def test_flop_accounting(bench):
+    """LU rate = (8/3) n³ / LU seconds for n complex unknowns, per harmonic too."""
+    res, _ = bench
+    for r in res["runs"]:
+        nc = r["no_contact"]
+        assert nc["lu_gflops"] == pytest.approx(8 / 3 * r["n_unknowns"] ** 3 / nc["lu_s"] / 1e9, rel=1e-9)
+        for h in r["contact"]["harmonics"]:
+            assert h["unknowns"] == r["n_unknowns"]
+            assert h["lu_gflops"] == pytest.approx(8 / 3 * h["unknowns"] ** 3 / h["lu_s"] / 1e9, rel=1e-9)
+
+
+def test_fits_and_symmetry(bench):
+    res, _ = bench
+    assert set(res["fits"]) == {"1", "2"}
+    for fit in res["fits"].values():
+        assert set(fit) >= {"assembly", "lu", "iteration", "apply", "output"}
+    (s,) = res["symmetry"]
+    assert s["unknowns_full"] == 4 * s["unknowns_quarter"]
+    assert s["lu_ratio"] > 1 and s["assembly_ratio"] > 1
+
+
+def test_contact_loop_converged(bench):
+    """The contact case each worker times is a real, converged projection loop (not a dry pass)."""
+    res, _ = bench
+    for r in res["runs"]:
+        c = r["contact"]
+        assert c["iterations"] > 1 and c["resolved"] == 2 and len(c["harmonics"]) == 2
