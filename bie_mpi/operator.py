@@ -40,9 +40,10 @@ class Columns:
 class Operator:
     """Influence blocks of one mesh at one frequency; knows physics, not PETSc."""
 
-    def __init__(self, mesh, k2a, nu, kernel="hybrid", near_factor=3.0):
+    def __init__(self, mesh, k2a, nu, kernel="hybrid", near_factor=3.0, n_terms=kernels.N_TERMS):
+        """kernel: solver.kernel (hybrid, series, closed); n_terms: terms of the series (benchmarks vary it)."""
         self.mesh, self.k2a, self.nu = mesh, float(k2a), float(nu)
-        self.kernel, self.near_factor = kernel, float(near_factor)
+        self.kernel, self.near_factor, self.n_terms = kernel, float(near_factor), int(n_terms)
         self.gamma = kernels.wave_ratio(nu)
         self._columns = None
 
@@ -99,7 +100,8 @@ class Operator:
 
     def _remainder(self, r, weights=None):
         """ΔF at in-plane separations r (..., Q, 2) [summed over Q with `weights`] as (..., 2, 2)."""
-        comps = kernels.dynamic_remainder(r[..., 0], r[..., 1], self.k2a, self.gamma, 1.0, method=self.kernel)
+        comps = kernels.dynamic_remainder(r[..., 0], r[..., 1], self.k2a, self.gamma, 1.0, method=self.kernel,
+                                         n_terms=self.n_terms)
         if weights is not None:
             comps = [np.sum(weights * c, axis=-1) for c in comps]
         d11, d12, d22 = comps
