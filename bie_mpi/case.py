@@ -47,6 +47,8 @@ SCHEMA = {
                     f"elements along the whole front: a multiple of 4, 16..{MAX_N_FRONT}"),
         "band_rings": (4, int, lambda v: 2 <= v <= 64, "rings of equal width along the front, 2..64"),
         "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
+        "front_grading": (1.0, float, lambda v: 0.0 <= v <= 2.0,
+                          "exponent α of the curvature grading of the front pieces (length ∝ κ^−α), 0..2"),
     },
     "solver": {
         "symmetry": ("quarter", str, lambda v: v in ("quarter", "full"), "quarter | full"),

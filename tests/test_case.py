@@ -35,7 +35,7 @@ def err(raw):
 def test_defaults_filled_in():
     case = validate(minimal())
     assert case["load"]["tau"] == 1.0
-    assert case["mesh"] == {"n_front": 256, "band_rings": 4, "front_ratio": 1.0}
+    assert case["mesh"] == {"n_front": 256, "band_rings": 4, "front_ratio": 1.0, "front_grading": 1.0}
     assert case["solver"] == {"symmetry": "quarter", "sif_method": "tip", "sif_rows": 4,
                               "kernel": "hybrid", "near_factor": 3.0}
     assert case["petsc_options"] == ""
@@ -205,6 +205,7 @@ def test_non_finite_rejected(value):
     ("mesh", "n_front", 12),          # < 16
     ("mesh", "band_rings", 1),
     ("mesh", "front_ratio", 5.0),
+    ("mesh", "front_grading", -0.5),
     ("solver", "symmetry", "half"),
     ("solver", "sif_method", "fit"),
     ("solver", "sif_rows", 9),

@@ -4,7 +4,8 @@ import pytest
 from scipy.optimize import minimize_scalar
 from scipy.spatial import cKDTree
 
-from bie_mpi.mesh import MeshError, build_quarter, front_foot, front_point, full_from_quarter, perimeter
+from bie_mpi.mesh import (MeshError, build_quarter, front_arclength_params, front_foot, front_point,
+                          full_from_quarter, perimeter)
 
 # (aspect b/a, n_front) pairs of small meshes; a/b = 2 needs n_front >= 176 with 4 band rings.
 MESHES = [(1.0, 64), (1.0, 128), (0.7, 128), (0.5, 192)]
@@ -57,10 +58,11 @@ def element_edges(mesh):
     return edges, mesh.verts.reshape(-1, 2)
 
 
-@pytest.fixture(scope="module", params=MESHES, ids=lambda p: f"aspect{p[0]}-nf{p[1]}")
+@pytest.fixture(scope="module", params=[m + (g,) for m in MESHES for g in (0.0, 1.0)],
+                ids=lambda p: f"aspect{p[0]}-nf{p[1]}-grading{p[2]:g}")
 def quarter(request):
-    aspect, nf = request.param
-    return build_quarter(aspect, nf, 4, 1.0)
+    aspect, nf, grading = request.param
+    return build_quarter(aspect, nf, 4, 1.0, grading=grading)
 
 
 # --- area --------------------------------------------------------------------------------------
@@ -254,3 +256,20 @@ def test_band_too_deep_suggestion_is_tight():
 def test_bad_aspect():
     with pytest.raises(MeshError):
         build_quarter(1.5, 64, 4, 1.0)
+
+
+# --- curvature grading of the front pieces -------------------------------------------------------
+
+def test_grading_is_void_on_a_penny():
+    """κ is constant on a circle: every grading exponent gives the same mesh."""
+    a, b = build_quarter(1.0, 64, 4, 1.0, grading=0.0), build_quarter(1.0, 64, 4, 1.0, grading=1.0)
+    assert np.array_equal(a.verts, b.verts)
+
+
+@pytest.mark.parametrize("grading", [0.0, 0.5, 1.0])
+def test_front_pieces_follow_curvature(grading):
+    """Front piece lengths ∝ κ^−α: on a/b = 2, κ(β=0)/κ(90°) = (a/b)³ = 8 (a/b² against b/a²)."""
+    beta = front_arclength_params(64, 0.5, grading=grading)
+    x, _ = front_point(beta, 0.5)
+    length = np.linalg.norm(np.diff(x, axis=0), axis=1)
+    assert length[-1] / length[0] == pytest.approx(8.0 ** grading, rel=0.03)

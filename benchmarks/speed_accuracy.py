@@ -1,0 +1,178 @@
+"""Speed against accuracy: SIF error and wall time per knob, penny and a/b = 2, k2a ∈ {0, 1, 3, 5}.
+
+    mpirun -n 2 .venv/bin/python benchmarks/speed_accuracy.py [--json benchmarks/results/speed_accuracy.json]
+                                                            [--only mesh,grading,kernel,harmonics]
+
+Knobs (everything else at its default):
+  mesh       mesh.n_front over a refinement sequence (also the reference sequence, below); every SIF
+             estimator (tip with 1–4 rows, sqrt, front) is read from the same solutions;
+  grading    mesh.front_ratio (band ring width / front element length) at GRADING_N_FRONT, and for
+             a/b = 2 the curvature grading mesh.front_grading α there (knob "curvature") and over a
+             short refinement sequence without it (α = 0, knob "ungraded");
+  kernel     series with n terms / closed form / hybrid at KERNEL_N_FRONT (k2a > 0);
+  harmonics  contact (g = kτ q_n/τ = CONTACT_G) with K odd harmonics at CONTACT_N_FRONT.
+Quantity: |K_II/K_st| at β = 0 and |K_III/K_st| at β = 90° (max over the period with contact);
+the error of a run is the larger of the two relative errors against the reference.
+Reference: k2a = 0 — the exact static values (Kassir–Sih), and Jenkins' 1 − g for contact;
+k2a > 0 — Richardson extrapolation v ≈ v∞ + C h^p (h = 1/n_front, p fitted) over the three finest
+meshes of the mesh sequence (in K for the harmonics knob, with h = 1/K); the same extrapolation
+applied at k2a = 0 is compared with the exact values (postprocess/speed_accuracy.py prints it).
+Runs are appended to the JSON as they finish; a rerun skips the runs already there (resumable).
+Times are wall seconds on the ranks this script runs on (assembly + LU + solve [+ loop]).
+"""
+import argparse
+import json
+import os
+import time
+
+import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
+import numpy as np
+import petsc4py
+
+petsc4py.init([])
+from mpi4py import MPI  # noqa: E402
+
+from bie_mpi import assembly, case as casemod, friction, run  # noqa: E402
+from bie_mpi.harmonics import HarmonicSet  # noqa: E402
+from bie_mpi.mesh import MeshError  # noqa: E402
+from bie_mpi.operator import Operator  # noqa: E402
+from bie_mpi.sif import FrontStations, even_extrapolate  # noqa: E402
+
+SHAPES = (1.0, 0.5)
+K2A = (0.0, 1.0, 3.0, 5.0)
+# The refinement sequences (n_front); a/b = 2 needs n_front ≥ 176 for a 4-ring band (mesh.py).
+MESH_SEQ = {1.0: (96, 128, 192, 256, 384, 512), 0.5: (176, 256, 320, 384, 512)}
+GRADING_N_FRONT, FRONT_RATIOS = {1.0: 192, 0.5: 256}, (0.5, 0.75, 1.5, 2.0)
+# Curvature grading exponents (mesh.front_grading; default 1): on the penny every α gives the same mesh.
+FRONT_GRADINGS, UNGRADED_SEQ = (0.0, 0.5, 1.5), (176, 256, 384)
+KERNEL_N_FRONT, KERNELS = {1.0: 192, 0.5: 256}, (("series", 10), ("series", 20), ("series", 30), ("closed", 30))
+CONTACT_N_FRONT, CONTACT_G, HARMONICS = {1.0: 128, 0.5: 176}, 0.3, (4, 8, 16, 32, 64)
+ESTIMATORS = (("tip", 4), ("tip", 3), ("tip", 2), ("tip", 1), ("sqrt", 4), ("front", 4))
+
+
+def configs(only):
+    out = []
+    for aspect in SHAPES:
+        for k2a in K2A:
+            if "mesh" in only:
+                out += [dict(knob="mesh", aspect=aspect, k2a=k2a, n_front=n) for n in MESH_SEQ[aspect]]
+            if "grading" in only:
+                out += [dict(knob="grading", aspect=aspect, k2a=k2a, n_front=GRADING_N_FRONT[aspect], front_ratio=r)
+                        for r in FRONT_RATIOS]
+                if aspect < 1:
+                    out += [dict(knob="curvature", aspect=aspect, k2a=k2a, n_front=GRADING_N_FRONT[aspect],
+                                 front_grading=g) for g in FRONT_GRADINGS]
+                    out += [dict(knob="ungraded", aspect=aspect, k2a=k2a, n_front=n, front_grading=0.0)
+                            for n in UNGRADED_SEQ]
+            if "kernel" in only and k2a > 0:
+                out += [dict(knob="kernel", aspect=aspect, k2a=k2a, n_front=KERNEL_N_FRONT[aspect], kernel=k, n_terms=n)
+                        for k, n in KERNELS]
+            if "harmonics" in only:
+                out += [dict(knob="harmonics", aspect=aspect, k2a=k2a, n_front=CONTACT_N_FRONT[aspect], harmonics=h)
+                        for h in HARMONICS]
+    return out
+
+
+def key(c):
+    return json.dumps(c, sort_keys=True)
+
+
+def _case(c):
+    raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": c["aspect"]},
+           "load": {"k2a": c["k2a"]}, "mesh": {"n_front": c["n_front"], "front_ratio": c.get("front_ratio", 1.0),
+                    "front_grading": c.get("front_grading", 1.0)},
+           "solver": {"kernel": c.get("kernel", "hybrid")}, "output": {"path": "unused.h5"}}
+    if c["knob"] == "harmonics":
+        raw["contact"] = {"friction": CONTACT_G, "normal_pressure": 1.0, "harmonics": c["harmonics"],
+                          "report_every": 10 ** 9}
+    return casemod.validate(raw)
+
+
+def _at_front(st, k_ii, k_iii):
+    """(|K_II/K_st|(β=0), |K_III/K_st|(β=90°)) from K at the sorted stations."""
+    first = st.beta < np.pi / 2
+    r2, r3 = run._ratio(k_ii, st.static[0]), run._ratio(k_iii, st.static[1])
+    return float(even_extrapolate(st.beta[first], r2[first], 0.0)), float(even_extrapolate(st.beta[first], r3[first], np.pi / 2))
+
+
+def _estimates(st, du):
+    """Every estimator's (K_II, K_III) ratios from one solution Δu (N, 2)."""
+    out = {}
+    for method, rows in ESTIMATORS:
+        k = FrontStations(st.mesh, rows).sif(du, st.mat.nu, method)
+        out[f"{method}{rows}"] = _at_front(st, k[0][..., st.order], k[1][..., st.order])
+    return out
+
+
+def solve_free(c, comm):
+    case = _case(c)
+    st = run.Setting(case)
+    op = st.operator() if c.get("n_terms") is None else Operator(
+        st.mesh, st.k2a, st.mat.nu, kernel=c["kernel"], n_terms=c["n_terms"])
+    comm.Barrier()
+    t0 = time.perf_counter()
+    system = assembly.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=(st.k2a == 0))
+    comm.Barrier()
+    t1 = time.perf_counter()
+    system.factor()
+    comm.Barrier()
+    t2 = time.perf_counter()
+    du = system.solve(op.load(1.0)).reshape(-1, 2)
+    t3 = time.perf_counter()
+    system.destroy()
+    return {"N": st.mesh.n, "assembly_s": t1 - t0, "lu_s": t2 - t1, "solve_s": t3 - t2, "time_s": t3 - t0,
+            "values": _estimates(st, du)}
+
+
+def solve_contact(c, comm):
+    case = _case(c)
+    st = run.Setting(case)
+    cc = case["contact"]
+    grid = friction.TimeGrid(np.arange(1, 2 * cc["harmonics"], 2))
+    comm.Barrier()
+    t0 = time.perf_counter()
+    hset = HarmonicSet(comm, st.operator, st.mesh.n, grid.orders, cc["step"] * grid.rate, cc["min_ppw"])
+    t1 = time.perf_counter()
+    state = friction.solve(hset, grid, st.mesh.n, CONTACT_G, cc, comm, lambda m: None)
+    t2 = time.perf_counter()
+    resolved = len(hset.resolved)
+    hset.destroy()
+    if comm.rank != 0:
+        return None
+    k_hat = st.sif(state["du_hat"])
+    k_max = [grid.peak(grid.to_samples(kh)) for kh in k_hat]
+    return {"N": st.mesh.n, "setup_s": t1 - t0, "loop_s": t2 - t1, "time_s": t2 - t0, "resolved": resolved,
+            "iterations": state["iterations"], "converged": bool(state["converged"]),
+            "values": {"tip4": _at_front(st, k_max[0], k_max[1])}}
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--json", default="benchmarks/results/speed_accuracy.json")
+    p.add_argument("--only", default="mesh,grading,kernel,harmonics")
+    args = p.parse_args()
+    comm = MPI.COMM_WORLD
+    done = {}
+    if comm.rank == 0 and os.path.exists(args.json):
+        with open(args.json) as fh:
+            done = {key(r["config"]): r for r in json.load(fh)["runs"]}
+    done = comm.bcast(done, root=0)
+    todo = [c for c in configs(args.only.split(",")) if key(c) not in done]
+    for n, c in enumerate(todo, 1):
+        try:
+            res = (solve_contact if c["knob"] == "harmonics" else solve_free)(c, comm)
+        except MeshError as exc:                   # e.g. a band too deep for the front's curvature
+            res = {"invalid": str(exc), "N": 0, "time_s": float("nan"), "values": {"tip4": (np.nan, np.nan)}}
+        if comm.rank == 0:
+            done[key(c)] = {"config": c, "ranks": comm.size, **res}
+            v = res["values"]["tip4"]
+            print(f"[{n}/{len(todo)}] {c}: N={res['N']} {res['time_s']:.1f} s  K_II {v[0]:.5f}  K_III {v[1]:.5f}",
+                  flush=True)
+            os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
+            with open(args.json + ".tmp", "w") as fh:
+                json.dump({"runs": list(done.values())}, fh, indent=1)
+            os.replace(args.json + ".tmp", args.json)
+
+
+if __name__ == "__main__":
+    main()
