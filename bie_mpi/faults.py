@@ -146,7 +146,10 @@ def cond1_rows(block, lo_col, shift, solve, comm, probes=3, seed=0):
     lo_col = lo·dof); solve(rhs) → S⁻¹ rhs for a full vector on every rank (DenseSystem.solve, collective).
     ‖S‖₁ exactly (column sums, allreduce); ‖S⁻¹‖₁ ≥ max over probes of ‖S⁻¹b‖₁/‖b‖₁ (LINPACK-style
     probes: random ±1 vectors and the column of the largest column sum), so the result never
-    overstates the condition; a singular S shows as inf or a huge value.
+    overstates the condition; a singular S shows as inf or a huge value. Two smooth probes (every
+    unknown 1; every second unknown 1, i.e. one slip component uniform) catch the large action of
+    S⁻¹ on smooth slips (the smallest singular values of the hypersingular operator): without them
+    the estimate was 0.03 × the exact cond1 on a/b = 2 meshes (tests/test_conditioning.py).
     """
     from mpi4py import MPI
     block = np.asarray(block)
@@ -160,6 +163,7 @@ def cond1_rows(block, lo_col, shift, solve, comm, probes=3, seed=0):
     rng = np.random.default_rng(seed)
     inv_norm = 0.0
     vectors = [rng.choice([-1.0, 1.0], size=n) for _ in range(probes)]
+    vectors += [np.ones(n), np.tile([1.0, 0.0], n // 2 + 1)[:n]]
     e = np.zeros(n)
     e[int(np.argmax(colsum))] = 1.0
     vectors.append(e)

@@ -22,7 +22,7 @@ from .assembly import DenseSystem
 
 def factor_checked(system, order, shift, comm):
     """Factorise; name the harmonic if LU fails; warn (rank 0 of comm) when the 1-norm condition
-    estimate (faults.cond1_rows: 4 back-substitutions) exceeds faults.ILL_CONDITIONED.
+    estimate (faults.cond1_rows: 6 back-substitutions) exceeds faults.ILL_CONDITIONED.
     The LU alone takes system.lu_seconds (the estimate is not included)."""
     t0 = time.perf_counter()
     try:
