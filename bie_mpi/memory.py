@@ -9,9 +9,11 @@ group, one *unit* = 16 B × (2N)² / p (this rank's rows as complex numbers):
   c = 1 in a complex build, 2 in a real build that embeds a complex problem (x + iy ↦ (x, y):
   4 real entries of 8 B per complex entry), 1/2 for a real (static) problem in a real build;
 - while factorising on several ranks the MPIDense original lives next to its MATSCALAPACK copy
-  (+ c units, freed after LU); assembly temporaries (kernel values, the shifted copy) ≈ 1 unit.
+  (+ c units, freed after LU); assembly temporaries (kernel values, the shifted copy) ≈ 1 unit;
+- with contact and several dynamic harmonics on the group, the static rows they share (real,
+  operator.Operator static_cache): ½ unit until the last harmonic is assembled.
 
-Peak per rank = BASE + unit × (K_g (1 + 2c) + c [p > 1] + 1), K_g = harmonics on the rank's group:
+Peak per rank = BASE + unit × (K_g (1 + 2c) + c [p > 1] + 1 [+ ½]), K_g = harmonics on the rank's group:
 1 without contact; with contact the resolved odd harmonics (elements per shear wavelength ≥
 contact.min_ppw, as HarmonicSet decides; the rest take the impedance closure and cost nothing) dealt
 to G = min(ranks, resolved) groups round-robin. At k2a = 0 every harmonic shares one rows block.
@@ -26,6 +28,8 @@ import math
 
 import numpy as np
 
+# The static rows shared by the harmonics of a contact run while they are assembled (real: ½ unit).
+STATIC_SHARE = 0.5
 # Interpreter, numpy, MPI, PETSc, mesh and operator tables per rank [B] (measured ~0.15 GB; rounded up).
 BASE = 0.2e9
 GB = 1e9
@@ -80,7 +84,8 @@ def estimate(case, mesh, ranks, complex_build=True):
         k_g = len(range(color, k_res, groups)) if k_res else 0  # harmonics dealt to this group
         unit = 16.0 * unknowns ** 2 / p
         blocks = min(k_g, 1) if real_problem else k_g
-        units = (blocks + k_g * 2 * c + (c if p > 1 else 0.0) + 1.0) if k_g else 0.0
+        static = STATIC_SHARE if (contact and k_g > 1 and not real_problem) else 0.0
+        units = (blocks + k_g * 2 * c + (c if p > 1 else 0.0) + 1.0 + static) if k_g else 0.0
         if unit * units > worst:
             worst, worst_kg, worst_p = unit * units, k_g, p
     return {"per_rank": BASE + worst, "unknowns": unknowns, "harmonics": k_res,

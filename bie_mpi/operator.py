@@ -40,10 +40,14 @@ class Columns:
 class Operator:
     """Influence blocks of one mesh at one frequency; knows physics, not PETSc."""
 
-    def __init__(self, mesh, k2a, nu, kernel="hybrid", near_factor=3.0, n_terms=kernels.N_TERMS):
-        """kernel: solver.kernel (hybrid, series, closed); n_terms: terms of the series (benchmarks vary it)."""
+    def __init__(self, mesh, k2a, nu, kernel="hybrid", near_factor=3.0, n_terms=kernels.N_TERMS, static_cache=None):
+        """kernel: solver.kernel (hybrid, series, closed); n_terms: terms of the series (benchmarks vary it);
+        static_cache: a dict shared by the operators of one mesh at several frequencies (the harmonics of
+        a contact run): the static part of each row chunk is computed once and kept (real, ½ of a
+        complex block)."""
         self.mesh, self.k2a, self.nu = mesh, float(k2a), float(nu)
         self.kernel, self.near_factor, self.n_terms = kernel, float(near_factor), int(n_terms)
+        self.static_cache = static_cache
         self.gamma = kernels.wave_ratio(nu)
         self._columns = None
 
@@ -76,23 +80,34 @@ class Operator:
             out[c0 - lo:c1 - lo] = h.transpose(0, 2, 1, 3)
         return out.reshape(2 * (hi - lo), 2 * self.mesh.n)
 
+    def _sign(self, s):
+        return meshmod.IMAGE_SIGNS[s] if self.mesh.quarter else np.ones(2)
+
     def _rows(self, rows):
         """H for collocation rows (P,) against the solved elements: (P, N, 2, 2)."""
         x = self.mesh.centroids[rows]
         total = np.zeros((len(rows), self.mesh.n, 2, 2), dtype=complex)
-        for s, cols in enumerate(self.columns):
-            h = self._static(x, cols)
-            if self.k2a > 0:
-                h = h + self._dynamic(rows, x, cols, own=(s == 0))
-            sign = meshmod.IMAGE_SIGNS[s] if self.mesh.quarter else np.ones(2)
-            total += h * sign[None, None, None, :]
+        total += self._static_rows(rows, x)
+        if self.k2a > 0:
+            for s, cols in enumerate(self.columns):
+                total += self._dynamic(rows, x, cols, own=(s == 0)) * self._sign(s)[None, None, None, :]
         return -total
+
+    def _static_rows(self, rows, x):
+        """Σ over images of the static integrals for the rows (P, N, 2, 2), real; from the cache if there."""
+        key = (int(rows[0]), int(rows[-1]) + 1)
+        if self.static_cache is not None and key in self.static_cache:
+            return self.static_cache[key]
+        f = sum(self._static(x, cols) * self._sign(s)[None, None, None, :] for s, cols in enumerate(self.columns))
+        if self.static_cache is not None:
+            self.static_cache[key] = f
+        return f
 
     def _static(self, x, cols):
         S, M11, M12, M22 = singular.static_integrals(x, cols.verts)
         c = 1.0 / (4 * np.pi * (1 - self.nu))
         iso = (1 - 2 * self.nu) * S
-        f = np.empty(S.shape + (2, 2), dtype=complex)
+        f = np.empty(S.shape + (2, 2))
         f[..., 0, 0] = c * (iso + 3 * self.nu * M11)
         f[..., 1, 1] = c * (iso + 3 * self.nu * M22)
         f[..., 0, 1] = f[..., 1, 0] = c * 3 * self.nu * M12

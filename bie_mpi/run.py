@@ -54,10 +54,17 @@ class Setting:
         self.order = np.argsort(self.stations.beta)
         self.beta = self.stations.beta[self.order]
         self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
+        self.static_cache = {} if case["contact"] is not None else None
+
+    def release_static(self):
+        """Free the shared static rows once every harmonic is assembled."""
+        if self.static_cache:
+            self.static_cache.clear()
 
     def operator(self, k=1):
+        """The operator at frequency k·ω; with contact the harmonics share their static part."""
         return Operator(self.mesh, k * self.k2a, self.mat.nu, kernel=self.sv["kernel"],
-                        near_factor=self.sv["near_factor"])
+                        near_factor=self.sv["near_factor"], static_cache=self.static_cache)
 
     def sif(self, du):
         """Complex (K_II, K_III) at the sorted stations from Δu (..., N, 2)."""
@@ -122,6 +129,7 @@ def _contact(st, comm):
     t0 = time.perf_counter()
     hset = HarmonicSet(comm, st.operator, st.mesh.n, orders, c["step"] * grid.rate, c["min_ppw"],
                        log=lambda m: print(f"bie_mpi: {m}", flush=True))
+    st.release_static()
     t1 = time.perf_counter()
     state = friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: log(comm, m))
     t2 = time.perf_counter()

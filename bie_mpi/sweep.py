@@ -172,6 +172,7 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
         grid = fr.TimeGrid(odd_orders(c["harmonics"]))
         hset = HarmonicSet(comm, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"],
                            free=None in frictions)
+    st.release_static()
     setup = time.perf_counter() - t0
     groups = {}
     for f in frictions:

@@ -12,6 +12,7 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
 from bie_mpi import case as casemod  # noqa: E402
+from bie_mpi.operator import Operator  # noqa: E402
 from bie_mpi.run import solve_case  # noqa: E402
 from mpi_util import REPO_ROOT  # noqa: E402
 
@@ -144,3 +145,21 @@ def test_kernel_hybrid_vs_closed(nf):
 def test_kernel_hybrid_vs_series(nf):
     diff = _kernel_diff(nf, "series")
     assert diff < KERNEL_SERIES_TOL, f"hybrid vs series: {diff:.3g} relative to max |K|"
+
+
+def test_harmonics_sharing_static_rows_give_the_same_blocks():
+    """Setting.operator with contact shares the static part of each row chunk between harmonics
+    (computed once): the blocks equal those of independent operators, bit for bit."""
+    from bie_mpi.run import Setting
+    raw = yaml.safe_load((REPO_ROOT / "cases" / "penny_friction.yaml").read_text())
+    raw["mesh"] = {"n_front": 64}
+    st = Setting(casemod.validate(raw))
+    assert st.static_cache == {}
+    lo, hi = 10, 90
+    for k in (1, 3):
+        shared = st.operator(k).block(lo, hi)
+        alone = Operator(st.mesh, k * st.k2a, st.mat.nu).block(lo, hi)
+        np.testing.assert_array_equal(shared, alone)
+    assert st.static_cache
+    st.release_static()
+    assert not st.static_cache
