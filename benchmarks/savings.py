@@ -65,6 +65,7 @@ def symmetry(n_front, k2a, comm):
 
 
 def harmonic_setup(orders, st, comm):
+    st.release_static()                        # every set-up computes its static rows afresh
     grid_rate = friction.TimeGrid(orders).rate
     t, hset = _wall(comm, lambda: HarmonicSet(comm, st.operator, st.mesh.n, orders, grid_rate, 10.0))
     n = len(hset.resolved)
@@ -114,7 +115,6 @@ def main():
     st = run.Setting(_case(args.n_front, args.k2a, harmonics=4))
     res["odd_only"] = harmonic_setup(np.arange(1, 8, 2), st, comm)
     res["all_orders"] = harmonic_setup(np.arange(1, 9), st, comm)
-    st.release_static()
     st.static_cache = None
     res["static_per_harmonic"] = harmonic_setup(np.arange(1, 8, 2), st, comm)
     res["normal"] = normal_coupling(st.mesh.n, comm)
