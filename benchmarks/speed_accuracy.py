@@ -11,13 +11,16 @@ Knobs (everything else at its default):
              short refinement sequence without it (α = 0, knob "ungraded");
   kernel     series with n terms / closed form / hybrid at KERNEL_N_FRONT (k2a > 0);
   harmonics  contact (g = kτ q_n/τ = CONTACT_G) with K odd harmonics at CONTACT_N_FRONT.
+The default mesh is also checked at k2a ∈ CHECK_K2A (n_front CHECK_SEQ for its reference).
 Quantity: |K_II/K_st| at β = 0 and |K_III/K_st| at β = 90° (max over the period with contact);
 the error of a run is the larger of the two relative errors against the reference.
 Reference: k2a = 0 — the exact static values (Kassir–Sih), and Jenkins' 1 − g for contact;
 k2a > 0 — Richardson extrapolation v ≈ v∞ + C h^p (h = 1/n_front, p fitted) over the three finest
 meshes of the mesh sequence (in K for the harmonics knob, with h = 1/K); the same extrapolation
 applied at k2a = 0 is compared with the exact values (postprocess/speed_accuracy.py prints it).
-Runs are appended to the JSON as they finish; a rerun skips the runs already there (resumable).
+Runs are appended to the JSON as they finish; a rerun skips the runs already there (resumable);
+`--retime 1,2` solves the finished runs of those shapes again and keeps the new times (the values
+must repeat to REPEAT_RTOL), for times measured on an otherwise idle machine.
 Times are wall seconds on the ranks this script runs on (assembly + LU + solve [+ loop]).
 """
 import argparse
@@ -40,13 +43,17 @@ from bie_mpi.sif import FrontStations, even_extrapolate  # noqa: E402
 
 SHAPES = (1.0, 0.5)
 K2A = (0.0, 1.0, 3.0, 5.0)
+# The default mesh is also checked at these k2a (with the finer meshes its reference needs).
+CHECK_K2A, CHECK_SEQ = (2.0, 4.0, 6.0), (256, 384, 512)
 # The refinement sequences (n_front); a/b = 2 needs n_front ≥ 176 for a 4-ring band (mesh.py).
-MESH_SEQ = {1.0: (96, 128, 192, 256, 384, 512), 0.5: (176, 256, 320, 384, 512)}
+MESH_SEQ = {1.0: (96, 128, 176, 192, 256, 384, 512), 0.5: (176, 256, 320, 384, 512)}
 GRADING_N_FRONT, FRONT_RATIOS = {1.0: 192, 0.5: 256}, (0.5, 0.75, 1.5, 2.0)
 # Curvature grading exponents (mesh.front_grading; default 1): on the penny every α gives the same mesh.
 FRONT_GRADINGS, UNGRADED_SEQ = (0.0, 0.5, 1.5), (176, 256, 384)
 KERNEL_N_FRONT, KERNELS = {1.0: 192, 0.5: 256}, (("series", 10), ("series", 20), ("series", 30), ("closed", 30))
 CONTACT_N_FRONT, CONTACT_G, HARMONICS = {1.0: 128, 0.5: 176}, 0.3, (4, 8, 16, 32, 64)
+# A retimed run must reproduce its SIFs to this relative tolerance (same ranks: only BLAS rounding order).
+REPEAT_RTOL = 1e-12
 ESTIMATORS = (("tip", 4), ("tip", 3), ("tip", 2), ("tip", 1), ("sqrt", 4), ("front", 4))
 
 
@@ -70,6 +77,8 @@ def configs(only):
             if "harmonics" in only:
                 out += [dict(knob="harmonics", aspect=aspect, k2a=k2a, n_front=CONTACT_N_FRONT[aspect], harmonics=h)
                         for h in HARMONICS]
+        if "mesh" in only:
+            out += [dict(knob="mesh", aspect=aspect, k2a=k2a, n_front=n) for k2a in CHECK_K2A for n in CHECK_SEQ]
     return out
 
 
@@ -150,6 +159,8 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--json", default="benchmarks/results/speed_accuracy.json")
     p.add_argument("--only", default="mesh,grading,kernel,harmonics")
+    p.add_argument("--retime", default="", help="a/b values (e.g. 1,2) whose finished runs are solved again "
+                   "for their times alone (the machine otherwise idle); the SIF values must repeat")
     args = p.parse_args()
     comm = MPI.COMM_WORLD
     done = {}
@@ -157,13 +168,19 @@ def main():
         with open(args.json) as fh:
             done = {key(r["config"]): r for r in json.load(fh)["runs"]}
     done = comm.bcast(done, root=0)
-    todo = [c for c in configs(args.only.split(",")) if key(c) not in done]
+    retime = [1.0 / float(v) for v in args.retime.split(",") if v]
+    todo = [c for c in configs(args.only.split(",")) if key(c) not in done or
+            (c["aspect"] in retime and "invalid" not in done[key(c)])]
     for n, c in enumerate(todo, 1):
         try:
             res = (solve_contact if c["knob"] == "harmonics" else solve_free)(c, comm)
         except MeshError as exc:                   # e.g. a band too deep for the front's curvature
             res = {"invalid": str(exc), "N": 0, "time_s": float("nan"), "values": {"tip4": (np.nan, np.nan)}}
         if comm.rank == 0:
+            old = done.get(key(c))
+            if old is not None and not all(np.allclose(old["values"][k], v, rtol=REPEAT_RTOL, atol=0, equal_nan=True)
+                                           for k, v in res["values"].items()):
+                raise SystemExit(f"speed_accuracy: {c}: values changed on retiming: {old['values']} -> {res['values']}")
             done[key(c)] = {"config": c, "ranks": comm.size, **res}
             v = res["values"]["tip4"]
             print(f"[{n}/{len(todo)}] {c}: N={res['N']} {res['time_s']:.1f} s  K_II {v[0]:.5f}  K_III {v[1]:.5f}",
