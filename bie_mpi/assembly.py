@@ -9,6 +9,8 @@ MATSCALAPACK and factorised by ScaLAPACK (MPIDense has no parallel LU of its own
 `-bie_mat_type dense|scalapack|aij` and any -ksp_*/-pc_* options override this (e.g. `-bie_mat_type
 aij -pc_factor_mat_solver_type mumps`, or `-ksp_type gmres -pc_type bjacobi`).
 """
+import time
+
 import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
@@ -81,12 +83,14 @@ class DenseSystem:
         size = self.comm.size
         mat_type = opts.getString("bie_mat_type", "scalapack" if size > 1 else "dense")
         A = self.A
+        t0 = time.perf_counter()
         if mat_type == "scalapack":
             A = self.A.convert("scalapack", PETSc.Mat())
         elif mat_type == "aij":
             A = self.A.convert("aij", PETSc.Mat())
         elif mat_type != "dense":
             raise ValueError(f"-bie_mat_type {mat_type}: must be dense, scalapack or aij")
+        self.convert_seconds = time.perf_counter() - t0  # row blocks → 2-D block-cyclic layout (ScaLAPACK)
         ksp = PETSc.KSP().create(comm=self.comm)
         ksp.setOperators(A)
         ksp.setType("preonly")
