@@ -19,7 +19,7 @@ k2a > 0 — Richardson extrapolation v ≈ v∞ + C h^p (h = 1/n_front, p fitted
 meshes of the mesh sequence (in K for the harmonics knob, with h = 1/K); the same extrapolation
 applied at k2a = 0 is compared with the exact values (postprocess/speed_accuracy.py prints it).
 Runs are appended to the JSON as they finish; a rerun skips the runs already there (resumable);
-`--retime 1,2` solves the finished runs of those shapes again and keeps the new times (the values
+`--retime 1,2` solves the finished runs of those shapes at the charted k2a (K2A) again and keeps the new times (the values
 must repeat to REPEAT_RTOL), for times measured on an otherwise idle machine.
 Times are wall seconds on the ranks this script runs on (assembly + LU + solve [+ loop]).
 """
@@ -170,7 +170,7 @@ def main():
     done = comm.bcast(done, root=0)
     retime = [1.0 / float(v) for v in args.retime.split(",") if v]
     todo = [c for c in configs(args.only.split(",")) if key(c) not in done or
-            (c["aspect"] in retime and "invalid" not in done[key(c)])]
+            (c["aspect"] in retime and c["k2a"] in K2A and "invalid" not in done[key(c)])]
     for n, c in enumerate(todo, 1):
         try:
             res = (solve_contact if c["knob"] == "harmonics" else solve_free)(c, comm)

@@ -24,6 +24,8 @@ import numpy as np  # noqa: E402
 
 # The target of the issue: 0.5 % SIF error.
 TARGET = 0.5
+# The mesh of the seed sweep (jobs/seed_figs.yaml), whose accuracy is printed too.
+SWEEP_N_FRONT = 176
 DEFAULT = {"n_front": 256, "estimator": "tip4", "front_ratio": 1.0, "kernel": "hybrid", "harmonics": 16}
 # Order of the extrapolation: the tip estimator's leading error is O(h) (measured static rates
 # h^0.7–1.0); with p = 1 the exact static values are recovered to ≤ 0.07 % (printed by main()).
@@ -198,17 +200,19 @@ def chart_harmonics(runs, refs_h, out):
     return rows
 
 
-def default_table(runs, refs):
-    """Rows (a/b, k2a, error K_II %, error K_III %, reference spread %, time s) of the default mesh."""
+def default_table(runs, refs, n_front=DEFAULT["n_front"]):
+    """Rows (a/b, k2a, error K_II %, error K_III %, larger error in units of K_st %, reference spread %,
+    time s) of the default mesh."""
     rows = []
     for (aspect, k2a), (ref, ext) in sorted(refs.items(), key=lambda kv: (-kv[0][0], kv[0][1])):
         d = next((r for r in runs if r["config"]["knob"] == "mesh" and r["config"]["aspect"] == aspect
-                  and r["config"]["k2a"] == k2a and r["config"]["n_front"] == DEFAULT["n_front"]), None)
+                  and r["config"]["k2a"] == k2a and r["config"]["n_front"] == n_front), None)
         if d is None:
             continue
         v = d["values"]["tip4"]
         spread = max(abs(e[0] / e[1] - 1) for e in ext) * 100
-        rows.append((1 / aspect, k2a, 100 * (v[0] / ref[0] - 1), 100 * (v[1] / ref[1] - 1), spread, d["time_s"]))
+        rows.append((1 / aspect, k2a, 100 * (v[0] / ref[0] - 1), 100 * (v[1] / ref[1] - 1),
+                     100 * max(abs(v[0] - ref[0]), abs(v[1] - ref[1])), spread, d["time_s"]))
     return rows
 
 
@@ -231,11 +235,12 @@ def main(argv=None):
     for (aspect, k2a), (ref, ext) in sorted(refs_h.items()):
         print(f"  contact a/b={1 / aspect:g} k2a={k2a:g}: ref {ref[0]:.5f} {ref[1]:.5f}; Richardson in K (p = 2) "
               + "; ".join(f"{e[0]:.5f} [{e[1]:.5f}] (p_obs {e[2]:.2f})" for e in ext))
-    print(f"default mesh (n_front {DEFAULT['n_front']}, tip 4 rows, hybrid kernel, front_grading 1): error against the "
-          "reference; spread = Richardson over the two finest meshes against the next pair")
-    print("  a/b  k2a   K_II(0) [%]  K_III(90) [%]  spread [%]  time [s]")
-    for row in default_table(runs, refs):
-        print("  %3g %4g   %+9.3f   %+9.3f   %8.3f   %7.2f" % row)
+    for n_front in (DEFAULT["n_front"], SWEEP_N_FRONT):
+        print(f"n_front {n_front} (tip 4 rows, hybrid kernel, front_grading 1): error against the reference; spread = "
+              "Richardson over the two finest meshes against the next pair")
+        print("  a/b  k2a   K_II(0) [%]  K_III(90) [%]  of K_st [%]  spread [%]  time [s]")
+        for row in default_table(runs, refs, n_front):
+            print("  %3g %4g   %+9.3f   %+9.3f   %9.3f   %8.3f   %7.2f" % row)
     rows = chart_free(runs, refs, args.out) + chart_harmonics(runs, refs_h, args.out)
     print("knob       a/b  k2a  setting                 time [s]  error [%]")
     for knob, aspect, k2a, label, t, e in rows:
