@@ -9,6 +9,6 @@ base: ../cases/penny.yaml
 vary:
   crack.b: [1.0, 0.5]
   load.k2a: {start: 0.0, stop: 6.0, step: 0.1}
-  mesh.n_front: [176]              # 1 % static SIF error or better; 256 (the default) costs ~3.3 h here
+  mesh.n_front: [176]              # the coarsest a/b = 2 mesh with a 4-ring band: SIF error <= 0.6 % for k2a <= 3 (docs/performance.md)
 friction: [null, 0.02, 0.3]
 output: ../results/seed_figs
