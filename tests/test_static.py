@@ -146,10 +146,12 @@ def test_centre_opening(name, nf, exact):
     r = solved(name, nf)
     cen = r.groups["mesh"][0]["centroids"] / r.case["crack"]["a"]
     i = np.argmin(np.hypot(cen[:, 0], cen[:, 1]))
-    assert np.hypot(*cen[i]) < r.mesh.w
+    assert np.hypot(*cen[i]) < 2 * r.mesh.w      # the curvature-graded a/b = 2 mesh: 1.4 w
     du1 = r.du[i, 0]
     assert du1.imag == 0
-    assert abs(du1.real / exact - 1) < CENTRE_TOL, du1
+    aspect = r.case["crack"]["b"] / r.case["crack"]["a"]
+    at_centroid = exact * np.sqrt(1 - cen[i, 0] ** 2 - (cen[i, 1] / aspect) ** 2)  # elliptic profile
+    assert abs(du1.real / at_centroid - 1) < CENTRE_TOL, du1
     assert np.abs(r.du[:, 1]).max() < DU2_TOL * np.abs(r.du[:, 0]).max()
 
 
