@@ -47,7 +47,7 @@ BJACOBI_BLOCKS = 2
 
 def setting(aspect, n_front, k2a):
     """Setting of the default case (ν = 0.25, default mesh and solver keys) at one mesh and k2a."""
-    raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": aspect},
+    raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": aspect},
            "load": {"k2a": k2a}, "mesh": {"n_front": n_front},
            "contact": {"friction": 0.3, "normal_pressure": 1.0}, "output": {"path": "unused.h5"}}
     return Setting(casemod.validate(raw))

@@ -19,7 +19,6 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
 from bie_mpi import case as casemod, friction  # noqa: E402
-from bie_mpi.harmonics import HarmonicSet, odd_orders  # noqa: E402
 from bie_mpi.run import Setting, _ratio  # noqa: E402
 from bie_mpi.sif import even_extrapolate  # noqa: E402
 
@@ -37,7 +36,7 @@ def main():
     comm = MPI.COMM_WORLD
     rows = []
     for k2a in [float(v) for v in args.k2a.split(",")]:
-        raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": args.aspect},
+        raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": args.aspect},
                "load": {"k2a": k2a}, "mesh": {"n_front": args.n_front},
                "contact": {"friction": 0.3, "normal_pressure": 1.0, "harmonics": args.harmonics,
                            "min_ppw": args.min_ppw, "report_every": 10 ** 9},
@@ -45,9 +44,8 @@ def main():
         case = casemod.validate(raw)
         c = case["contact"]
         st = Setting(case)
-        grid = friction.TimeGrid(odd_orders(c["harmonics"]))
         t0 = time.perf_counter()
-        hset = HarmonicSet(comm, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"])
+        grid, hset = st.contact_set(comm)
         setup = time.perf_counter() - t0
         for g in [float(v) for v in args.g.split(",")]:
             t1 = time.perf_counter()

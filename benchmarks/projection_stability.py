@@ -74,7 +74,7 @@ def main():
     gammas = [float(v) for v in args.gamma.split(",")]
     rows, setups = [], []
     for k2a in [float(v) for v in args.k2a.split(",")]:
-        raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": args.aspect},
+        raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": args.aspect},
                "load": {"k2a": k2a}, "mesh": {"n_front": args.n_front},
                "contact": {"friction": 0.3, "normal_pressure": 1.0, "harmonics": args.harmonics,
                            "min_ppw": args.min_ppw, "report_every": 10 ** 9, "max_iter": args.max_iter,

@@ -26,7 +26,7 @@ PENNY_CHECK = {1.0: (1.1426, 1.1371), 2.0: (1.2356, 1.1795)}
 def study(aspect, k2a, n_fronts, method="tip"):
     rows = []
     for nf in n_fronts:
-        raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": aspect},
+        raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": aspect},
                "load": {"k2a": k2a}, "mesh": {"n_front": nf, "band_rings": 4},
                "solver": {"sif_method": method}, "output": {"path": "unused.h5"}}
         case = casemod.validate(raw)

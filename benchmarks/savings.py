@@ -29,13 +29,13 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
 from bie_mpi import assembly, case as casemod, friction, run  # noqa: E402
-from bie_mpi.harmonics import HarmonicSet  # noqa: E402
+from bie_mpi.harmonics import HarmonicSet, odd_orders  # noqa: E402
 
 FRICTIONS = (0.02, 0.3, 0.9)
 
 
 def _case(n_front, k2a, symmetry="quarter", harmonics=None):
-    raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": 1.0},
+    raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": 1.0},
            "load": {"k2a": k2a}, "mesh": {"n_front": n_front}, "solver": {"symmetry": symmetry},
            "output": {"path": "unused.h5"}}
     if harmonics:
@@ -91,9 +91,7 @@ def normal_coupling(n_el, comm):
 def reuse(n_front, k2a, comm):
     case = _case(n_front, k2a, harmonics=16)
     st, c = run.Setting(case), case["contact"]
-    grid = friction.TimeGrid(np.arange(1, 2 * c["harmonics"], 2))
-    t_setup, hset = _wall(comm, lambda: HarmonicSet(comm, st.operator, st.mesh.n, grid.orders,
-                                                    c["step"] * grid.rate, c["min_ppw"]))
+    t_setup, (grid, hset) = _wall(comm, lambda: st.contact_set(comm))
     lu = comm.allreduce(sum(h["lu"] for h in hset.per_harmonic.values()), op=MPI.MAX)
     loops = []
     for g in FRICTIONS:
@@ -113,10 +111,10 @@ def main():
     res = {"n_front": args.n_front, "k2a": args.k2a, "ranks": comm.size}
     res["symmetry"] = symmetry(args.n_front, args.k2a, comm)
     st = run.Setting(_case(args.n_front, args.k2a, harmonics=4))
-    res["odd_only"] = harmonic_setup(np.arange(1, 8, 2), st, comm)
+    res["odd_only"] = harmonic_setup(odd_orders(4), st, comm)
     res["all_orders"] = harmonic_setup(np.arange(1, 9), st, comm)
     st.static_cache = None
-    res["static_per_harmonic"] = harmonic_setup(np.arange(1, 8, 2), st, comm)
+    res["static_per_harmonic"] = harmonic_setup(odd_orders(4), st, comm)
     res["normal"] = normal_coupling(st.mesh.n, comm)
     res["reuse"] = reuse(args.n_front, args.k2a, comm)
     if comm.rank != 0:

@@ -36,7 +36,6 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
 from bie_mpi import assembly, case as casemod, friction, run  # noqa: E402
-from bie_mpi.harmonics import HarmonicSet  # noqa: E402
 from bie_mpi.mesh import MeshError  # noqa: E402
 from bie_mpi.operator import Operator  # noqa: E402
 from bie_mpi.sif import FrontStations, even_extrapolate  # noqa: E402
@@ -87,7 +86,7 @@ def key(c):
 
 
 def _case(c):
-    raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": c["aspect"]},
+    raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": c["aspect"]},
            "load": {"k2a": c["k2a"]}, "mesh": {"n_front": c["n_front"], "front_ratio": c.get("front_ratio", 1.0),
                     "front_grading": c.get("front_grading", 1.0)},
            "solver": {"kernel": c.get("kernel", "hybrid")}, "output": {"path": "unused.h5"}}
@@ -137,10 +136,9 @@ def solve_contact(c, comm):
     case = _case(c)
     st = run.Setting(case)
     cc = case["contact"]
-    grid = friction.TimeGrid(np.arange(1, 2 * cc["harmonics"], 2))
     comm.Barrier()
     t0 = time.perf_counter()
-    hset = HarmonicSet(comm, st.operator, st.mesh.n, grid.orders, cc["step"] * grid.rate, cc["min_ppw"])
+    grid, hset = st.contact_set(comm)
     t1 = time.perf_counter()
     state = friction.solve(hset, grid, st.mesh.n, CONTACT_G, cc, comm, lambda m: None)
     t2 = time.perf_counter()

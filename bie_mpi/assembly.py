@@ -78,7 +78,9 @@ class DenseSystem:
         return np.concatenate(self.comm.allgather(self.block @ y))
 
     def factor(self):
-        """Set up KSP (default: LU) and factorise; later solves are back-substitutions only."""
+        """Set up KSP (default: LU) and factorise; later solves are back-substitutions only.
+        Sets lu_seconds (the whole factorisation) and convert_seconds (its layout change alone)."""
+        t_start = time.perf_counter()
         opts = PETSc.Options()
         size = self.comm.size
         mat_type = opts.getString("bie_mat_type", "scalapack" if size > 1 else "dense")
@@ -109,6 +111,7 @@ class DenseSystem:
             self.A = None
         self.factored = A
         self.ksp = ksp
+        self.lu_seconds = time.perf_counter() - t_start
         self.x, self.b = A.createVecs()
 
     def solve(self, rhs):

@@ -43,7 +43,7 @@ DEFAULT_N_FRONT = 256
 
 def _case(n_front, symmetry, aspect, k2a, harmonics, g, out):
     from . import case as casemod
-    raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": aspect},
+    raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": aspect},
            "load": {"k2a": k2a}, "mesh": {"n_front": n_front}, "solver": {"symmetry": symmetry},
            "output": {"path": out}}
     free = casemod.validate(raw)
@@ -91,13 +91,12 @@ def _no_contact(case, comm, path):
 
 def _contact(case, comm, path):
     import numpy as np
+    from mpi4py import MPI
     from . import assembly, friction, run
-    from .harmonics import HarmonicSet
     c = case["contact"]
     t0 = time.perf_counter()
     st = run.Setting(case)
-    grid = friction.TimeGrid(np.arange(1, 2 * c["harmonics"], 2))
-    hset = HarmonicSet(comm, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"])
+    grid, hset = st.contact_set(comm)
     t1 = time.perf_counter()
     per = {}
     for part in comm.allgather(hset.per_harmonic if hset.group.rank == 0 else {}):
@@ -114,8 +113,8 @@ def _contact(case, comm, path):
     hset.apply(rhs)
     apply_s = time.perf_counter() - t3
     iterations = comm.bcast(state["iterations"] if comm.rank == 0 else None, root=0)
-    lu_wall = comm.allreduce(sum(h["lu"] for h in hset.per_harmonic.values()), op=_max())
-    asm_wall = comm.allreduce(sum(h["assembly"] for h in hset.per_harmonic.values()), op=_max())
+    lu_wall = comm.allreduce(sum(h["lu"] for h in hset.per_harmonic.values()), op=MPI.MAX)
+    asm_wall = comm.allreduce(sum(h["assembly"] for h in hset.per_harmonic.values()), op=MPI.MAX)
     hset.destroy()
     groups = run.contact_groups(st, grid, state, g) if comm.rank == 0 else None
     out_s = _timed_write(path, case, comm, groups)
@@ -124,11 +123,6 @@ def _contact(case, comm, path):
             "setup_s": t1 - t0, "lu_gflops": flops / lu_wall / 1e9 if lu_wall else 0.0,
             "iterations": iterations, "loop_s": t2 - t1, "iteration_s": (t2 - t1) / max(iterations, 1),
             "apply_s": apply_s, "output_s": out_s, "total_s": time.perf_counter() - t0}
-
-
-def _max():
-    from mpi4py import MPI
-    return MPI.MAX
 
 
 def worker(args):

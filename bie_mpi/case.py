@@ -83,6 +83,11 @@ class CaseError(ValueError):
     """A case that cannot run; str() is the one-line message for the user."""
 
 
+# The material of the seed's numerical section (§4), as in cases/*.yaml: benchmarks and tests build
+# their cases on it.
+SEED_MATERIAL = {"E": 200.0e9, "nu": 0.25, "rho": 7800.0}
+
+
 def defaults():
     """The case with every default filled in (REQUIRED keys left out)."""
     out = {}

@@ -24,12 +24,10 @@ def factor_checked(system, order, shift, comm):
     """Factorise; name the harmonic if LU fails; warn (rank 0 of comm) when the 1-norm condition
     estimate (faults.cond1_rows: 6 back-substitutions) exceeds faults.ILL_CONDITIONED.
     The LU alone takes system.lu_seconds (the estimate is not included)."""
-    t0 = time.perf_counter()
     try:
         system.factor()
     except Exception as exc:
         raise RuntimeError(f"harmonic k = {order}: LU failed: {faults.one_line(exc)}") from None
-    system.lu_seconds = time.perf_counter() - t0
     cond = faults.cond1_rows(system.block, system.lo * 2, shift, system.solve, comm)
     msg = faults.conditioning_message(order, cond)
     if msg and comm.rank == 0:

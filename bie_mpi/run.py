@@ -61,6 +61,16 @@ class Setting:
         if self.static_cache:
             self.static_cache.clear()
 
+    def contact_set(self, comm, free=False, log=None):
+        """(TimeGrid, HarmonicSet) of the contact case: its odd harmonics assembled and factorised once
+        with the shifts step·λ_k (the static rows they share are freed afterwards)."""
+        c = self.case["contact"]
+        grid = friction.TimeGrid(odd_orders(c["harmonics"]))
+        hset = HarmonicSet(comm, self.operator, self.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"],
+                           log=log, free=free)
+        self.release_static()
+        return grid, hset
+
     def operator(self, k=1):
         """The operator at frequency k·ω; with contact the harmonics share their static part."""
         return Operator(self.mesh, k * self.k2a, self.mat.nu, kernel=self.sv["kernel"],
@@ -123,15 +133,12 @@ def no_contact_groups(st, du):
 def _contact(st, comm):
     c = st.case["contact"]
     g = c["friction"] * c["normal_pressure"] / st.tau
-    orders = odd_orders(c["harmonics"])
-    grid = friction.TimeGrid(orders)
-    log(comm, f"contact: g = k_tau q_n / tau = {g:.6g}, {len(orders)} odd harmonics (k <= {orders[-1]}), "
-              f"{grid.nt} time samples, step {c['step']:g}, Anderson memory {c['anderson']}")
+    log(comm, f"contact: g = k_tau q_n / tau = {g:.6g}, {c['harmonics']} odd harmonics "
+              f"(k <= {2 * c['harmonics'] - 1}), step {c['step']:g}, Anderson memory {c['anderson']}")
     t0 = time.perf_counter()
-    hset = HarmonicSet(comm, st.operator, st.mesh.n, orders, c["step"] * grid.rate, c["min_ppw"],
-                       log=lambda m: print(f"bie_mpi: {m}", flush=True))
-    st.release_static()
+    grid, hset = st.contact_set(comm, log=lambda m: print(f"bie_mpi: {m}", flush=True))
     t1 = time.perf_counter()
+    log(comm, f"projection loop on {grid.nt} time samples per period")
     state = friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: log(comm, m))
     t2 = time.perf_counter()
     timing = {"assembly": hset.timing["assembly"], "factorisation": hset.timing["factorisation"],

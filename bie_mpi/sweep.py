@@ -151,7 +151,7 @@ def estimate(case, frictions):
 def run_task(spec, base, folder, task_id, comm, overwrite=False):
     """Solve one task (every friction value, shared factorisations) and write its file on rank 0."""
     from . import friction as fr, output
-    from .harmonics import HarmonicSet, odd_orders
+    from .harmonics import HarmonicSet
     from .run import Setting, contact_groups, log, no_contact_groups, provenance
 
     path = task_path(spec, folder, task_id)
@@ -165,14 +165,10 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
     st = Setting(case)
     t0 = time.perf_counter()
     if first is None:                       # no contact at all: H_1 alone
-        grid, c = None, None
+        grid = None
         hset = HarmonicSet(comm, st.operator, st.mesh.n, [1], [0.0], 0.0, free=True)
     else:
-        c = case["contact"]
-        grid = fr.TimeGrid(odd_orders(c["harmonics"]))
-        hset = HarmonicSet(comm, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"],
-                           free=None in frictions)
-    st.release_static()
+        grid, hset = st.contact_set(comm, free=None in frictions)
     setup = time.perf_counter() - t0
     groups = {}
     for f in frictions:
