@@ -43,7 +43,7 @@ from bie_mpi.sif import FrontStations, even_extrapolate  # noqa: E402
 SHAPES = (1.0, 0.5)
 K2A = (0.0, 1.0, 3.0, 5.0)
 # The default mesh is also checked at these k2a (with the finer meshes its reference needs).
-CHECK_K2A, CHECK_SEQ = (2.0, 4.0, 6.0), (256, 384, 512)
+CHECK_K2A, CHECK_SEQ = (2.0, 4.0, 6.0), (176, 256, 384, 512)
 # The refinement sequences (n_front); a/b = 2 needs n_front ≥ 176 for a 4-ring band (mesh.py).
 MESH_SEQ = {1.0: (96, 128, 176, 192, 256, 384, 512), 0.5: (176, 256, 320, 384, 512)}
 GRADING_N_FRONT, FRONT_RATIOS = {1.0: 192, 0.5: 256}, (0.5, 0.75, 1.5, 2.0)

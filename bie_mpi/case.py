@@ -49,6 +49,9 @@ SCHEMA = {
         "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
         "front_grading": (1.0, float, lambda v: 0.0 <= v <= 2.0,
                           "exponent α of the curvature grading of the front pieces (length ∝ κ^−α), 0..2"),
+        "richardson_n_front": (0, int, lambda v: v == 0 or (16 <= v <= MAX_N_FRONT and v % 4 == 0),
+                               "0 (off) or n_front of a coarser mesh whose SIFs extrapolate the main mesh's: "
+                               "a multiple of 4, 16..mesh.n_front − 4"),
     },
     "solver": {
         "symmetry": ("quarter", str, lambda v: v in ("quarter", "full"), "quarter | full"),
@@ -188,6 +191,13 @@ def validate(raw):
     rows, rings = case["solver"]["sif_rows"], case["mesh"]["band_rings"]
     if rows > rings:
         raise CaseError(f"solver.sif_rows = {rows}: must be <= mesh.band_rings = {rings} (the SIF reads band rows)")
+    coarse = case["mesh"]["richardson_n_front"]
+    if coarse and coarse >= case["mesh"]["n_front"]:
+        raise CaseError(f"mesh.richardson_n_front = {coarse}: must be < mesh.n_front = {case['mesh']['n_front']} "
+                        f"(the coarser of the two meshes), or 0 (off)")
+    if coarse and case["contact"] is not None:
+        raise CaseError(f"mesh.richardson_n_front = {coarse}: only for contact: null (a friction run is solved on "
+                        f"one mesh); use 0")
     if case["crack"]["b"] > case["crack"]["a"]:
         raise CaseError(f"crack.b = {case['crack']['b']!r}: must be <= crack.a = {case['crack']['a']!r} (a is the major semi-axis)")
     return case

@@ -12,7 +12,7 @@ import time
 import numpy as np
 from petsc4py import PETSc
 
-from . import __version__, assembly, case as casemod, friction, mesh as meshmod, output
+from . import __version__, assembly, case as casemod, friction, mesh as meshmod, output, richardson
 from .harmonics import HarmonicSet, factor_checked, odd_orders
 from .material import Material
 from .operator import Operator
@@ -55,6 +55,17 @@ class Setting:
         self.beta = self.stations.beta[self.order]
         self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
         self.static_cache = {} if case["contact"] is not None else None
+        self.coarse = self._coarse_setting(case["mesh"]["richardson_n_front"])
+
+    def _coarse_setting(self, n_front):
+        """The Setting of the coarse mesh of the Richardson extrapolation (None when off)."""
+        if not n_front:
+            return None
+        case = {**self.case, "mesh": {**self.case["mesh"], "n_front": n_front, "richardson_n_front": 0}}
+        try:
+            return Setting(case)
+        except meshmod.MeshError as exc:
+            raise meshmod.MeshError(f"mesh.richardson_n_front = {n_front}: the coarse mesh: {exc}") from None
 
     def release_static(self):
         """Free the shared static rows once every harmonic is assembled."""
@@ -81,11 +92,19 @@ class Setting:
         k_ii, k_iii = self.stations.sif(du, self.mat.nu, self.sv["sif_method"])
         return k_ii[..., self.order], k_iii[..., self.order]
 
+    def extrapolated(self, k_fine, k_coarse):
+        """(K_II, K_III) at the stations, Richardson-extrapolated from this mesh's and the coarse mesh's."""
+        n_f, n_c = self.case["mesh"]["n_front"], self.coarse.case["mesh"]["n_front"]
+        return tuple(richardson.extrapolate(
+            k_fine[i], richardson.front_interpolate(self.coarse.beta, k_coarse[i], self.beta, self.mesh.quarter, i),
+            n_f, n_c) for i in (0, 1))
+
     def sif_group(self, r_ii, r_iii, data):
         first = self.beta < np.pi / 2
         attrs = {"KII_max_over_static_beta0": even_extrapolate(self.beta[first], r_ii[first], 0.0),
                  "KIII_max_over_static_beta90": even_extrapolate(self.beta[first], r_iii[first], np.pi / 2),
-                 "method": self.sv["sif_method"], "rows": self.sv["sif_rows"]}
+                 "method": self.sv["sif_method"], "rows": self.sv["sif_rows"],
+                 "richardson_n_front": self.case["mesh"]["richardson_n_front"]}
         root_a = self.tau * np.sqrt(self.a)
         data = {k: v * root_a if k.startswith("K") else v for k, v in data.items()}
         data.update({"beta_deg": np.degrees(self.beta), "KII_static": self.static[0] * root_a,
@@ -101,7 +120,8 @@ class Setting:
         return self.tau * self.a / self.mat.mu
 
 
-def _no_contact(st, comm):
+def _free_solve(st, comm):
+    """Δu (N, 2) of the faces free of each other on st's mesh, and the timing of its phases."""
     op = st.operator()
     t0 = time.perf_counter()
     system = assembly.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=(st.k2a == 0))
@@ -115,19 +135,34 @@ def _no_contact(st, comm):
     du = system.solve(op.load(1.0)).reshape(-1, 2)
     t3 = time.perf_counter()
     system.destroy()
-    return no_contact_groups(st, du), {"assembly": t1 - t0, "factorisation": t2 - t1, "lu": system.lu_seconds,
-                                       "lu_gflops": assembly.lu_flops(system.n) / system.lu_seconds / 1e9,
-                                       "layout": system.convert_seconds,
-                                       "solve": t3 - t2}
+    return du, {"assembly": t1 - t0, "factorisation": t2 - t1, "lu": system.lu_seconds,
+                "lu_gflops": assembly.lu_flops(system.n) / system.lu_seconds / 1e9,
+                "layout": system.convert_seconds, "solve": t3 - t2}
 
 
-def no_contact_groups(st, du):
-    """Result groups of the no-contact solution Δu (N, 2) (units τa/μ)."""
+def _no_contact(st, comm):
+    du, timing = _free_solve(st, comm)
+    du_coarse = None
+    if st.coarse is not None:
+        log(comm, f"Richardson extrapolation: coarse mesh n_front = {st.coarse.case['mesh']['n_front']}, "
+                  f"{st.coarse.mesh.n} elements")
+        t0 = time.perf_counter()
+        du_coarse = _free_solve(st.coarse, comm)[0]
+        timing["richardson_coarse"] = time.perf_counter() - t0
+    return no_contact_groups(st, du, du_coarse), timing
+
+
+def no_contact_groups(st, du, du_coarse=None):
+    """Result groups of the no-contact solution Δu (N, 2) (units τa/μ); with the coarse mesh's Δu the
+    SIFs are extrapolated (KII, KIII) and the main mesh's own kept (KII_mesh, KIII_mesh)."""
     k_ii, k_iii = st.sif(du)
+    data = {"KII": k_ii, "KIII": k_iii}
+    if du_coarse is not None:
+        k_ii, k_iii = st.extrapolated((k_ii, k_iii), st.coarse.sif(du_coarse))
+        data = {"KII": k_ii, "KIII": k_iii, "KII_mesh": data["KII"], "KIII_mesh": data["KIII"]}
     return {"mesh": st.mesh_group(),
             "solution": ({"du": du * st.du_scale}, {"omega": st.k2a * st.mat.c2 / st.a, "k2a": st.k2a}),
-            "sif": st.sif_group(_ratio(k_ii, st.static[0]), _ratio(k_iii, st.static[1]),
-                                {"KII": k_ii, "KIII": k_iii})}
+            "sif": st.sif_group(_ratio(k_ii, st.static[0]), _ratio(k_iii, st.static[1]), data)}
 
 
 def _contact(st, comm):

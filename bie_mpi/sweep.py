@@ -176,7 +176,13 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
         case_f = task_case(base, params, f)
         if f is None:
             du = hset.solve_free(st.operator().load(1.0))
-            res = no_contact_groups(st, du.reshape(-1, 2)) if comm.rank == 0 else None
+            du_coarse = None
+            if st.coarse is not None:       # mesh.richardson_n_front: the coarse mesh's free solution too
+                coarse = HarmonicSet(comm, st.coarse.operator, st.coarse.mesh.n, [1], [0.0], 0.0, free=True)
+                du_coarse = coarse.solve_free(st.coarse.operator().load(1.0))
+                coarse.destroy()
+            res = no_contact_groups(st, du.reshape(-1, 2), du_coarse if du_coarse is None else
+                                    du_coarse.reshape(-1, 2)) if comm.rank == 0 else None
         else:
             st.case = case_f
             g = f * case_f["contact"]["normal_pressure"] / st.tau

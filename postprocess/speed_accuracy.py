@@ -9,7 +9,9 @@ and k2a, and prints the references and every plotted point. Error = max of the r
 same mesh's static value, since the harmonics knob isolates the time discretisation); otherwise
 Richardson extrapolation over the two finest meshes with order 1 (the harmonics: the two largest K,
 order 2). The same extrapolation at k2a = 0 against the exact values is printed as its check.
-The default settings are drawn as a star.
+The curve "two meshes" is the solver's own two-mesh extrapolation (mesh.richardson_n_front) over
+consecutive meshes of the sequence, its time that of both; the recommended no-contact setting
+(176 → 256, tip with 2 rows) is the star, the one-mesh default (256, tip with 4 rows) the diamond.
 """
 import argparse
 import json
@@ -27,6 +29,9 @@ TARGET = 0.5
 # The mesh of the seed sweep (jobs/seed_figs.yaml), whose accuracy is printed too.
 SWEEP_N_FRONT = 176
 DEFAULT = {"n_front": 256, "estimator": "tip4", "front_ratio": 1.0, "kernel": "hybrid", "harmonics": 16}
+# The recommended no-contact setting (cases/*_richardson.yaml): mesh.richardson_n_front 176 under
+# n_front 256, tip estimator with 2 rows — drawn as the star; the one-mesh default as a diamond.
+RICHARDSON = {"coarse": 176, "fine": 256, "estimator": "tip2"}
 # Order of the extrapolation: the tip estimator's leading error is O(h) (measured static rates
 # h^0.7–1.0); with p = 1 the exact static values are recovered to ≤ 0.07 % (printed by main()).
 ORDER = 1.0
@@ -143,10 +148,23 @@ def chart_free(runs, refs, out):
                         ax.annotate(name(r["config"]), (r["time_s"], x), fontsize=6, xytext=(3, -7 - 7 * (n % 4)),
                                     textcoords="offset points")
                         rows.append((knob, aspect, k2a, f"{label}={name(r['config'])}", r["time_s"], x))
+            # consecutive meshes, short of the finest pair (which is the reference itself at k2a > 0)
+            pairs = two_mesh(mesh[:-1], RICHARDSON["estimator"])
+            if pairs:
+                e = [error(v, ref) for _, _, v, _ in pairs]
+                ax.loglog([t for _, _, _, t in pairs], e, "r*-", ms=5, lw=1.2,
+                          label=f"two meshes (richardson_n_front), {RICHARDSON['estimator']}")
+                rows += [("richardson", aspect, k2a, f"{nc}->{nf} {RICHARDSON['estimator']}", t, x)
+                         for (nc, nf, _, t), x in zip(pairs, e)]
+            pick = {r["config"]["n_front"]: r for r in mesh}
+            if RICHARDSON["coarse"] in pick and RICHARDSON["fine"] in pick:
+                (_, _, v, t), = two_mesh([pick[RICHARDSON["coarse"]], pick[RICHARDSON["fine"]]], RICHARDSON["estimator"])
+                ax.loglog([t], [error(v, ref)], "*", ms=15, mfc="gold", mec="k", zorder=5,
+                          label="recommended: 176 → 256, tip 2 rows")
             d = next((r for r in mesh if r["config"]["n_front"] == DEFAULT["n_front"]), None)
             if d:
-                ax.loglog([d["time_s"]], [error(d["values"]["tip4"], ref)], "*", ms=14, mfc="gold", mec="k",
-                          label="default", zorder=5)
+                ax.loglog([d["time_s"]], [error(d["values"]["tip4"], ref)], "D", ms=8, mfc="gold", mec="k",
+                          label="one-mesh default (256, tip 4 rows)", zorder=5)
             ax.axhline(TARGET, color="grey", lw=0.8, ls="--")
             ax.set_title(f"a/b = {1 / aspect:g}, k2a = {k2a:g}" + (" (exact ref.)" if k2a == 0 else " (Richardson ref.)"),
                          fontsize=9)
@@ -200,6 +218,30 @@ def chart_harmonics(runs, refs_h, out):
     return rows
 
 
+def two_mesh(mesh, estimator):
+    """[(n_coarse, n_fine, extrapolated values, time of both)] over consecutive meshes of a sorted series."""
+    out = []
+    for c, f in zip(mesh[:-1], mesh[1:]):
+        nc, nf = c["config"]["n_front"], f["config"]["n_front"]
+        v = tuple(richardson([1.0 / nc, 1.0 / nf], [c["values"][estimator][i], f["values"][estimator][i]])
+                  for i in (0, 1))
+        out.append((nc, nf, v, c["time_s"] + f["time_s"]))
+    return out
+
+
+def richardson_table(runs, refs, coarse=RICHARDSON["coarse"], fine=RICHARDSON["fine"],
+                     estimator=RICHARDSON["estimator"]):
+    """Rows (a/b, k2a, error K_II %, error K_III %, time s of both meshes) of the two-mesh setting."""
+    rows = []
+    for (aspect, k2a), (ref, _) in sorted(refs.items(), key=lambda kv: (-kv[0][0], kv[0][1])):
+        pick = {r["config"]["n_front"]: r for r in runs if r["config"]["knob"] == "mesh"
+                and r["config"]["aspect"] == aspect and r["config"]["k2a"] == k2a}
+        if coarse in pick and fine in pick:
+            (_, _, v, t), = two_mesh([pick[coarse], pick[fine]], estimator)
+            rows.append((1 / aspect, k2a, 100 * (v[0] / ref[0] - 1), 100 * (v[1] / ref[1] - 1), t))
+    return rows
+
+
 def default_table(runs, refs, n_front=DEFAULT["n_front"]):
     """Rows (a/b, k2a, error K_II %, error K_III %, larger error in units of K_st %, reference spread %,
     time s) of the default mesh."""
@@ -241,6 +283,11 @@ def main(argv=None):
         print("  a/b  k2a   K_II(0) [%]  K_III(90) [%]  of K_st [%]  spread [%]  time [s]")
         for row in default_table(runs, refs, n_front):
             print("  %3g %4g   %+9.3f   %+9.3f   %9.3f   %8.3f   %7.2f" % row)
+    print(f"recommended no-contact setting: n_front {RICHARDSON['fine']}, richardson_n_front {RICHARDSON['coarse']}, "
+          f"{RICHARDSON['estimator']}: error against the reference (time = both meshes)")
+    print("  a/b  k2a   K_II(0) [%]  K_III(90) [%]  time [s]")
+    for row in richardson_table(runs, refs):
+        print("  %3g %4g   %+9.3f   %+9.3f   %7.2f" % row)
     rows = chart_free(runs, refs, args.out) + chart_harmonics(runs, refs_h, args.out)
     print("knob       a/b  k2a  setting                 time [s]  error [%]")
     for knob, aspect, k2a, label, t, e in rows:

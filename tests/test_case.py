@@ -35,7 +35,8 @@ def err(raw):
 def test_defaults_filled_in():
     case = validate(minimal())
     assert case["load"]["tau"] == 1.0
-    assert case["mesh"] == {"n_front": 256, "band_rings": 4, "front_ratio": 1.0, "front_grading": 1.0}
+    assert case["mesh"] == {"n_front": 256, "band_rings": 4, "front_ratio": 1.0, "front_grading": 1.0,
+                            "richardson_n_front": 0}
     assert case["solver"] == {"symmetry": "quarter", "sif_method": "tip", "sif_rows": 4,
                               "kernel": "hybrid", "near_factor": 3.0}
     assert case["petsc_options"] == ""
@@ -323,7 +324,7 @@ def test_yaml_not_a_mapping(tmp_path):
         load_case(str(p))
 
 
-@pytest.mark.parametrize("name", ["penny.yaml", "ellipse_a2.yaml"])
+@pytest.mark.parametrize("name", ["penny.yaml", "ellipse_a2.yaml", "penny_richardson.yaml", "ellipse_a2_richardson.yaml"])
 def test_shipped_cases_validate(name):
     from mpi_util import REPO_ROOT
     case = load_case(str(REPO_ROOT / "cases" / name))
