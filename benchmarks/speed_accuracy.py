@@ -11,7 +11,8 @@ Knobs (everything else at its default):
              short refinement sequence without it (α = 0, knob "ungraded");
   kernel     series with n terms / closed form / hybrid at KERNEL_N_FRONT (k2a > 0);
   harmonics  contact (g = kτ q_n/τ = CONTACT_G) with K odd harmonics at CONTACT_N_FRONT.
-The default mesh is also checked at k2a ∈ CHECK_K2A (n_front CHECK_SEQ for its reference).
+The default mesh is also checked at k2a ∈ CHECK_K2A (n_front CHECK_SEQ for its reference), and the
+reference itself at REF_CHECK by one finer mesh (knob "refcheck", ~4 min and ~20 GB on 2 ranks each).
 Quantity: |K_II/K_st| at β = 0 and |K_III/K_st| at β = 90° (max over the period with contact);
 the error of a run is the larger of the two relative errors against the reference.
 Reference: k2a = 0 — the exact static values (Kassir–Sih), and Jenkins' 1 − g for contact;
@@ -44,6 +45,8 @@ SHAPES = (1.0, 0.5)
 K2A = (0.0, 1.0, 3.0, 5.0)
 # The default mesh is also checked at these k2a (with the finer meshes its reference needs).
 CHECK_K2A, CHECK_SEQ = (2.0, 4.0, 6.0), (176, 256, 384, 512)
+# A check of the reference where it is least sharp (a/b = 2, k2a = 4, 5): one finer mesh, knob "refcheck".
+REF_CHECK = {"aspect": 0.5, "k2a": (4.0, 5.0), "n_front": 640}
 # The refinement sequences (n_front); a/b = 2 needs n_front ≥ 176 for a 4-ring band (mesh.py).
 MESH_SEQ = {1.0: (96, 128, 176, 192, 256, 384, 512), 0.5: (176, 256, 320, 384, 512)}
 GRADING_N_FRONT, FRONT_RATIOS = {1.0: 192, 0.5: 256}, (0.5, 0.75, 1.5, 2.0)
@@ -78,6 +81,9 @@ def configs(only):
                         for h in HARMONICS]
         if "mesh" in only:
             out += [dict(knob="mesh", aspect=aspect, k2a=k2a, n_front=n) for k2a in CHECK_K2A for n in CHECK_SEQ]
+            if aspect == REF_CHECK["aspect"]:
+                out += [dict(knob="refcheck", aspect=aspect, k2a=k2a, n_front=REF_CHECK["n_front"])
+                        for k2a in REF_CHECK["k2a"]]
     return out
 
 

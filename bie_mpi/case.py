@@ -195,6 +195,9 @@ def validate(raw):
     if coarse and coarse >= case["mesh"]["n_front"]:
         raise CaseError(f"mesh.richardson_n_front = {coarse}: must be < mesh.n_front = {case['mesh']['n_front']} "
                         f"(the coarser of the two meshes), or 0 (off)")
+    if coarse and case["contact"] is not None:
+        raise CaseError(f"mesh.richardson_n_front = {coarse}: only for contact: null (friction runs do not "
+                        f"converge regularly enough in the mesh to extrapolate); use 0")
     if case["crack"]["b"] > case["crack"]["a"]:
         raise CaseError(f"crack.b = {case['crack']['b']!r}: must be <= crack.a = {case['crack']['a']!r} (a is the major semi-axis)")
     return case

@@ -165,40 +165,23 @@ def no_contact_groups(st, du, du_coarse=None):
             "sif": st.sif_group(_ratio(k_ii, st.static[0]), _ratio(k_iii, st.static[1]), data)}
 
 
-def _friction_solve(st, comm, g, quiet=False):
-    """(TimeGrid, converged state on rank 0, timing) of the projection loop on st's mesh."""
-    c = st.case["contact"]
-    t0 = time.perf_counter()
-    grid, hset = st.contact_set(comm, log=None if quiet else (lambda m: print(f"bie_mpi: {m}", flush=True)))
-    t1 = time.perf_counter()
-    log(comm, f"projection loop on {grid.nt} time samples per period")
-    state = friction.solve(hset, grid, st.mesh.n, g, c, comm, (lambda m: None) if quiet else (lambda m: log(comm, m)))
-    t2 = time.perf_counter()
-    timing = {"assembly": hset.timing["assembly"], "factorisation": hset.timing["factorisation"],
-              "setup": t1 - t0, "solve": t2 - t1, "iteration": (t2 - t1) / max(1, state["iterations"] if state else 1)}
-    hset.destroy()
-    return grid, state, timing
-
-
 def _contact(st, comm):
     c = st.case["contact"]
     g = c["friction"] * c["normal_pressure"] / st.tau
     log(comm, f"contact: g = k_tau q_n / tau = {g:.6g}, {c['harmonics']} odd harmonics "
               f"(k <= {2 * c['harmonics'] - 1}), step {c['step']:g}, Anderson memory {c['anderson']}")
-    grid, state, timing = _friction_solve(st, comm, g)
-    coarse = None
-    if st.coarse is not None:
-        log(comm, f"Richardson extrapolation: the coarse mesh n_front = {st.coarse.case['mesh']['n_front']}, "
-                  f"{st.coarse.mesh.n} elements")
-        t0 = time.perf_counter()
-        coarse = _friction_solve(st.coarse, comm, g, quiet=True)[1]
-        timing["richardson_coarse"] = time.perf_counter() - t0
-        if comm.rank == 0:
-            log(comm, f"coarse friction loop: {coarse['iterations']} iterations, "
-                      f"{'converged' if coarse['converged'] else 'NOT converged'}")
+    t0 = time.perf_counter()
+    grid, hset = st.contact_set(comm, log=lambda m: print(f"bie_mpi: {m}", flush=True))
+    t1 = time.perf_counter()
+    log(comm, f"projection loop on {grid.nt} time samples per period")
+    state = friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: log(comm, m))
+    t2 = time.perf_counter()
+    timing = {"assembly": hset.timing["assembly"], "factorisation": hset.timing["factorisation"],
+              "setup": t1 - t0, "solve": t2 - t1, "iteration": (t2 - t1) / max(1, state["iterations"] if state else 1)}
+    hset.destroy()
     if comm.rank != 0:
         return None, timing
-    groups = contact_groups(st, grid, state, g, coarse)
+    groups = contact_groups(st, grid, state, g)
     energy = groups["energy"][1]
     log(comm, f"friction loop: {state['iterations']} iterations, residual {state['history'][-1]:.3e}, "
               f"{'converged' if state['converged'] else 'NOT converged'}; energy in {energy['work_in']:.6g} = "
@@ -207,19 +190,12 @@ def _contact(st, comm):
     return groups, timing
 
 
-def contact_groups(st, grid, state, g, coarse=None):
-    """Result groups of one converged (or stopped) projection loop at friction strength g (rank 0).
-    With the coarse mesh's state the SIF harmonics are extrapolated (KII_hat, ...; the main mesh's
-    own kept as KII_hat_mesh, KIII_hat_mesh) and converged means both loops converged; the slip,
-    traction and energy are the main mesh's."""
+def contact_groups(st, grid, state, g):
+    """Result groups of one converged (or stopped) projection loop at friction strength g (rank 0)."""
     c = st.case["contact"]
     orders = grid.orders
     du_hat = state["du_hat"]
     k_hat = st.sif(du_hat)                                     # each (K, M), complex
-    extra = {}
-    if coarse is not None:
-        extra = {"KII_hat_mesh": k_hat[0], "KIII_hat_mesh": k_hat[1]}
-        k_hat = st.extrapolated(k_hat, st.coarse.sif(coarse["du_hat"]))
     k_t = [grid.to_samples(kh) for kh in k_hat]               # (Nt, M)
     k_max = [grid.peak(kt) for kt in k_t]
     energy = friction.energy_balance(grid, st.mesh.areas, state, g)
@@ -234,14 +210,10 @@ def contact_groups(st, grid, state, g, coarse=None):
                   "slip_over_static_centre": slip / static_centre_slip(st.b / st.a, st.mat.nu)},
                  {"unit_t": "s" if omega > 0 else "rad (k2a = 0: quasi-static, time is the load phase)"}),
         "sif": st.sif_group(_ratio(k_max[0], st.static[0]), _ratio(k_max[1], st.static[1]),
-                            {"KII_hat": k_hat[0], "KIII_hat": k_hat[1], "KII_t": k_t[0], "KIII_t": k_t[1], **extra}),
+                            {"KII_hat": k_hat[0], "KIII_hat": k_hat[1], "KII_t": k_t[0], "KIII_t": k_t[1]}),
         "convergence": ({"history": state["history"]},
-                        {"iterations": state["iterations"],
-                         "converged": bool(state["converged"]) and (coarse is None or bool(coarse["converged"])),
-                         "residual": state["history"][-1], "tol": c["tol"],
-                         **({} if coarse is None else {"coarse_iterations": coarse["iterations"],
-                                                       "coarse_converged": bool(coarse["converged"]),
-                                                       "coarse_residual": coarse["history"][-1]})}),
+                        {"iterations": state["iterations"], "converged": state["converged"],
+                         "residual": state["history"][-1], "tol": c["tol"]}),
         "energy": ({}, energy),
     }
     return groups

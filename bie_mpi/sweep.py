@@ -138,48 +138,25 @@ def estimate(case, frictions):
 
     Memory: per assembled harmonic the numpy rows, the PETSc matrix and its ScaLAPACK copy,
     3 × 16 (2N)² bytes over the ranks. Time: assembly 2.0e-6 N² s per harmonic on 2 ranks and
-    0.2 s per 1000 unknowns² of projection loop (penny, n_front 256, measured December 2026).
+    0.2 s per 1000 unknowns² of projection loop (penny, n_front 256, measured December 2026). With
+    mesh.richardson_n_front (no contact) the coarse mesh's assembly time is added, not its memory:
+    it is solved after the main mesh's system is freed.
     """
     n = meshmod.build(case).n
     harmonics = max([1] + [case["contact"]["harmonics"] if f is not None else 1 for f in frictions])
     per = 3 * 16 * (2 * n) ** 2 / 2
     loops = sum(1 for f in frictions if f is not None)
     seconds = harmonics * 2.0e-6 * n * n + loops * 0.2 * (2 * n / 1000.0) ** 2 * harmonics
+    if case["mesh"]["richardson_n_front"]:
+        m = meshmod.build({**case, "mesh": {**case["mesh"], "n_front": case["mesh"]["richardson_n_front"]}}).n
+        seconds += 2.0e-6 * m * m
     return harmonics * per, seconds, n
-
-
-def _solve_frictions(st, base, params, frictions, comm):
-    """On st's mesh (its own mesh section kept), one set of harmonics for every friction value:
-    ({f: Δu (N, 2) if f is None else (TimeGrid, state)} on rank 0, set-up seconds, {f: seconds})."""
-    from . import friction as fr
-    from .harmonics import HarmonicSet
-    first = next((f for f in frictions if f is not None), None)
-    t0 = time.perf_counter()
-    if first is None:                       # no contact at all: H_1 alone
-        grid = None
-        hset = HarmonicSet(comm, st.operator, st.mesh.n, [1], [0.0], 0.0, free=True)
-    else:
-        grid, hset = st.contact_set(comm, free=None in frictions)
-    setup = time.perf_counter() - t0
-    out, seconds = {}, {}
-    for f in frictions:
-        t1 = time.perf_counter()
-        if f is None:
-            du = hset.solve_free(st.operator().load(1.0))
-            out[f] = du.reshape(-1, 2) if comm.rank == 0 else None
-        else:
-            case_f = {**task_case(base, params, f), "mesh": st.case["mesh"]}
-            st.case = case_f
-            g = f * case_f["contact"]["normal_pressure"] / st.tau
-            out[f] = (grid, fr.solve(hset, grid, st.mesh.n, g, case_f["contact"], comm, lambda m: None))
-        seconds[f] = time.perf_counter() - t1
-    hset.destroy()
-    return out, setup, seconds
 
 
 def run_task(spec, base, folder, task_id, comm, overwrite=False):
     """Solve one task (every friction value, shared factorisations) and write its file on rank 0."""
-    from . import output
+    from . import friction as fr, output
+    from .harmonics import HarmonicSet
     from .run import Setting, contact_groups, log, no_contact_groups, provenance
 
     path = task_path(spec, folder, task_id)
@@ -188,23 +165,34 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
         return path
     params = dict(tasks(spec)[task_id][1])
     frictions = spec[FRICTION_KEY]
-    case = task_case(base, params, next((f for f in frictions if f is not None), None))
+    first = next((f for f in frictions if f is not None), None)
+    case = task_case(base, params, first)
     st = Setting(case)
-    fine, setup, seconds = _solve_frictions(st, base, params, frictions, comm)
-    coarse = {f: None for f in frictions}
-    if st.coarse is not None:               # mesh.richardson_n_front: every friction value on the coarse mesh too
-        coarse, more_setup, more = _solve_frictions(st.coarse, base, params, frictions, comm)
-        seconds = {f: seconds[f] + more[f] for f in frictions}
-        setup += more_setup
+    t0 = time.perf_counter()
+    if first is None:                       # no contact at all: H_1 alone
+        grid = None
+        hset = HarmonicSet(comm, st.operator, st.mesh.n, [1], [0.0], 0.0, free=True)
+    else:
+        grid, hset = st.contact_set(comm, free=None in frictions)
+    setup = time.perf_counter() - t0
     groups = {}
     for f in frictions:
+        t1 = time.perf_counter()
         case_f = task_case(base, params, f)
         if f is None:
-            res = no_contact_groups(st, fine[f], coarse[f]) if comm.rank == 0 else None
+            du = hset.solve_free(st.operator().load(1.0))
+            du_coarse = None
+            if st.coarse is not None:       # mesh.richardson_n_front: the coarse mesh's free solution too
+                coarse = HarmonicSet(comm, st.coarse.operator, st.coarse.mesh.n, [1], [0.0], 0.0, free=True)
+                du_coarse = coarse.solve_free(st.coarse.operator().load(1.0))
+                coarse.destroy()
+            res = no_contact_groups(st, du.reshape(-1, 2), du_coarse if du_coarse is None else
+                                    du_coarse.reshape(-1, 2)) if comm.rank == 0 else None
         else:
             st.case = case_f
             g = f * case_f["contact"]["normal_pressure"] / st.tau
-            res = contact_groups(st, *fine[f], g, coarse[f] and coarse[f][1]) if comm.rank == 0 else None
+            state = fr.solve(hset, grid, st.mesh.n, g, case_f["contact"], comm, lambda m: None)
+            res = contact_groups(st, grid, state, g) if comm.rank == 0 else None
         if comm.rank == 0:
             sif = res["sif"][1]
             conv = res.get("convergence", ({}, {"converged": True, "iterations": 0}))[1]
@@ -214,7 +202,8 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
                 if name in res:
                     groups[f"{label(f)}/{name}"] = (res[name][0], dict(res[name][1]))
             groups[f"{label(f)}/sif"][1].update(converged=bool(conv["converged"]), case=casemod.dump(case_f),
-                                                 seconds=seconds[f])
+                                                 seconds=time.perf_counter() - t1)
+    hset.destroy()
     if comm.rank == 0:
         attrs = provenance(case, comm)
         attrs.update(task=task_id, params=yaml.safe_dump(params), setup_seconds=setup)

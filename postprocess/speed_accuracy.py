@@ -277,6 +277,17 @@ def main(argv=None):
     for (aspect, k2a), (ref, ext) in sorted(refs_h.items()):
         print(f"  contact a/b={1 / aspect:g} k2a={k2a:g}: ref {ref[0]:.5f} {ref[1]:.5f}; Richardson in K (p = 2) "
               + "; ".join(f"{e[0]:.5f} [{e[1]:.5f}] (p_obs {e[2]:.2f})" for e in ext))
+    for r in (r for r in runs if r["config"]["knob"] == "refcheck"):
+        c = r["config"]
+        finest = max((m for m in runs if m["config"]["knob"] == "mesh" and m["config"]["aspect"] == c["aspect"]
+                      and m["config"]["k2a"] == c["k2a"]), key=lambda m: m["config"]["n_front"])
+        n0 = finest["config"]["n_front"]
+        ext = [richardson([1.0 / n0, 1.0 / c["n_front"]], [finest["values"]["tip4"][i], r["values"]["tip4"][i]])
+               for i in (0, 1)]
+        ref = refs[(c["aspect"], c["k2a"])][0]
+        print(f"  check of the reference, a/b={1 / c['aspect']:g} k2a={c['k2a']:g}: Richardson over n_front "
+              f"{n0}/{c['n_front']} {ext[0]:.5f} {ext[1]:.5f}, i.e. {100 * (ext[0] / ref[0] - 1):+.3f} % / "
+              f"{100 * (ext[1] / ref[1] - 1):+.3f} % from the reference")
     for n_front in (DEFAULT["n_front"], SWEEP_N_FRONT):
         print(f"n_front {n_front} (tip 4 rows, hybrid kernel, front_grading 1): error against the reference; spread = "
               "Richardson over the two finest meshes against the next pair")

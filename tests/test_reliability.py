@@ -83,6 +83,9 @@ def bad_cases(tmp):
         "sif_rows > band_rings": (s("solver.sif_rows=6"), "solver.sif_rows = 6", "fit rows outside the band"),
         "coarse mesh not coarser": (s("mesh.richardson_n_front=64"), "mesh.richardson_n_front = 64: must be <",
                                     "richardson_n_front = n_front"),
+        "two meshes with contact": ([_write(tmp, "rc.yaml", GOOD_CASE + CONTACT)] + [
+            "--set", "mesh.richardson_n_front=48"], "mesh.richardson_n_front = 48: only for contact: null (friction runs",
+            "richardson_n_front with friction"),
         "bad PETSc option string": (s("petsc_options='-ksp_type \"gmres'"), "petsc_options", "unbalanced quote"),
         "output not .h5": (s(f"output.path={tmp}/out/result.txt"), "output.path", "result.txt"),
         "output folder is a file": (s(f"output.path={blocker}/out.h5"), "cannot create folder", "parent is a file"),
@@ -120,7 +123,7 @@ def _check_bad(tmp, name, fragment, res):
 @pytest.mark.mpi
 @pytest.mark.skipif(not has_mpirun(), reason="mpirun not found")
 def test_bad_cases_under_mpirun(tmp_path, _):
-    """32 bad inputs under mpirun -n 2, four at a time: status 2, one error line naming the key, no file."""
+    """33 bad inputs under mpirun -n 2, four at a time: status 2, one error line naming the key, no file."""
     cases = {}
     for name in bad_cases(tmp_path):  # each in its own folder so no case sees another's output
         folder = tmp_path / f"c{len(cases):02d}"

@@ -18,11 +18,6 @@ SPLINE_TOL = 2e-7
 # values. Measured: fine mesh alone (tip, 2 rows) −0.60 % / +0.26 %, extrapolated −0.07 % / +0.19 %;
 # the tolerance is the 0.5 % accuracy target.
 STATIC_TOL = 0.005
-# Quasi-static contact (k2a = 0, g = 0.3, 4 harmonics, n_front 96 over 64): measured two meshes
-# −0.09 % / +0.25 % from 1 − g. The main mesh's own K of a two-mesh run is that of a one-mesh run:
-# the same loop to contact.tol = 1e-8 on the same matrices, so equal to round-off.
-QS_G = 0.3
-QS_AGREE = 1e-12
 
 
 def _case(aspect, k2a, n_front, coarse, **solver):
@@ -76,38 +71,14 @@ def test_static_penny_extrapolation_reduces_the_error():
 @pytest.mark.parametrize("mesh, contact, message", [
     ({"n_front": 128, "richardson_n_front": 128}, None, "mesh.richardson_n_front = 128: must be < mesh.n_front = 128"),
     ({"n_front": 128, "richardson_n_front": 98}, None, "mesh.richardson_n_front = 98: must be 0 (off) or"),
+    ({"n_front": 128, "richardson_n_front": 96}, {"friction": 0.3, "normal_pressure": 1.0},
+     "mesh.richardson_n_front = 96: only for contact: null"),
 ])
 def test_bad_richardson_settings(mesh, contact, message):
     raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": 1.0}, "load": {"k2a": 1.0},
            "mesh": mesh, "contact": contact, "output": {"path": "x.h5"}}
     with pytest.raises(casemod.CaseError, match=message.replace("(", r"\(").replace(")", r"\)")):
         casemod.validate(raw)
-
-
-def _contact_case(n_front, coarse):
-    raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": 1.0}, "load": {"k2a": 0.0},
-           "mesh": {"n_front": n_front, "richardson_n_front": coarse}, "solver": {"sif_rows": 2},
-           "contact": {"friction": QS_G, "normal_pressure": 1.0, "harmonics": 4, "report_every": 10 ** 9},
-           "output": {"path": "unused.h5"}}
-    return casemod.validate(raw)
-
-
-def test_quasi_static_contact_two_meshes():
-    """k2a = 0 with friction g: max|K|/K_st = 1 − g exactly (Jenkins; the loop is linear in the load
-    there), so the two-mesh SIFs must remove the static mesh error as they do without contact."""
-    from mpi4py import MPI
-    two = run._contact(run.Setting(_contact_case(96, 64)), MPI.COMM_SELF)[0]
-    one = run._contact(run.Setting(_contact_case(96, 0)), MPI.COMM_SELF)[0]
-    conv = two["convergence"][1]
-    assert conv["converged"] and conv["coarse_converged"] and conv["coarse_iterations"] > 0
-    assert "KII_hat_mesh" in two["sif"][0] and "KII_hat_mesh" not in one["sif"][0]
-    np.testing.assert_allclose(two["sif"][0]["KII_hat_mesh"], one["sif"][0]["KII_hat"], rtol=0, atol=QS_AGREE)
-    err = {}
-    for name, groups in (("two", two), ("one", one)):
-        a = groups["sif"][1]
-        err[name] = max(abs(a["KII_max_over_static_beta0"] / (1 - QS_G) - 1),
-                        abs(a["KIII_max_over_static_beta90"] / (1 - QS_G) - 1))
-    assert err["two"] < STATIC_TOL and err["two"] < err["one"]
 
 
 def test_coarse_mesh_error_names_the_field():

@@ -249,26 +249,25 @@ def test_figs3to6(merged, tmp_path):
     assert not (tmp_path / "bad").exists()
 
 
-# Same matrices, same loop to contact.tol = 1e-8: a task and the one-case run of its settings agree to
-# round-off (measured: identical here); 1e-9 of max|K| leaves room for a different BLAS reduction order only.
+# Same matrices, same LU: a task and the one-case run of its settings agree to round-off (measured:
+# identical here); 1e-9 of max|K| leaves room for a different BLAS reduction order only.
 TASK_VS_CASE_TOL = 1e-9
 
 
 def test_two_mesh_task_equals_the_case_run(tmp_path):
-    """mesh.richardson_n_front in a sweep: every friction value of the task is extrapolated from both
-    meshes, exactly as one case run of the same settings does it."""
+    """mesh.richardson_n_front in a no-contact sweep: the task's SIFs are extrapolated from both
+    meshes exactly as one case run of the same settings does it."""
     spec = dict(TINY, vary={"crack.b": [1.0], "load.k2a": [1.0], "mesh.n_front": [96], "mesh.band_rings": [2],
                             "solver.sif_rows": [2], "contact.harmonics": [4], "mesh.richardson_n_front": [64]},
-                friction=[None, 0.3])
+                friction=[None])
     path = _write_spec(tmp_path, spec)
     _ok(_sweep("run", path, "--jobs", "1", "--ranks", "1", timeout=SWEEP_TIMEOUT))
     (task,) = _task_files(tmp_path)
     with h5py.File(task, "r") as f:
-        got = {lab: {k: f[f"{lab}/sif"][k][()] for k in f[f"{lab}/sif"]} for lab in ("no_contact", "k_tau=0.3")}
-        attrs = {lab: dict(f[f"{lab}/sif"].attrs) for lab in ("no_contact", "k_tau=0.3")}
-    assert all(a["richardson_n_front"] == 64 for a in attrs.values())
-    assert "KII_mesh" in got["no_contact"] and "KII_hat_mesh" in got["k_tau=0.3"]
-    for lab, keys in (("no_contact", ("KII", "KIII")), ("k_tau=0.3", ("KII_hat", "KIII_hat"))):
+        got = {lab: {k: f[f"{lab}/sif"][k][()] for k in f[f"{lab}/sif"]} for lab in ("no_contact",)}
+        attrs = {lab: dict(f[f"{lab}/sif"].attrs) for lab in ("no_contact",)}
+    assert attrs["no_contact"]["richardson_n_front"] == 64 and "KII_mesh" in got["no_contact"]
+    for lab, keys in (("no_contact", ("KII", "KIII")),):
         case = tmp_path / f"{lab}.yaml"
         text = attrs[lab]["case"]
         case.write_text(text if isinstance(text, str) else text.decode())
