@@ -1,7 +1,9 @@
 """One case from the resolved case dict to the HDF5 file.
 
 No contact (seed curve 1): one harmonic; the operator at ω = k2a·c2/a is assembled once (rows
-split over the ranks), factorised once and solved for the uniform shear load.
+split over the ranks), factorised once and solved for the uniform shear load; with
+mesh.richardson_n_front the same on a coarser mesh afterwards, and the SIFs extrapolated from both
+(richardson.py).
 Contact (seed §4): the faces pressed by q_n interact by Coulomb friction; odd harmonics
 k = 1, 3, … are each factorised once (harmonics.py) and rank 0 runs the projection loop
 (friction.py). Internally lengths are in a, tractions in τ, Δu in τa/μ; results are scaled back
