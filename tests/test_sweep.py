@@ -278,3 +278,11 @@ def test_two_mesh_task_equals_the_case_run(tmp_path):
             for k in keys:
                 want = f["sif"][k][()]
                 assert np.abs(got[lab][k] - want).max() <= TASK_VS_CASE_TOL * np.abs(want).max(), (lab, k)
+
+
+@pytest.mark.parametrize("spec", sorted(p.name for p in (REPO_ROOT / "jobs").glob("*.yaml")))
+def test_shipped_specs_list(spec):
+    """Every sweep spec in jobs/ resolves: every task's case validates and its mesh builds (--dry-run)."""
+    res = _ok(_sweep("list", REPO_ROOT / "jobs" / spec, "--dry-run"))
+    count = int(re.search(r"^(\d+) tasks", res.stdout.splitlines()[-1]).group(1))
+    assert count > 0 and len([ln for ln in res.stdout.splitlines() if "friction" in ln]) == count
