@@ -17,14 +17,13 @@ import os
 import time
 
 import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
-import numpy as np
 import petsc4py
 
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
 from bie_mpi import case as casemod, friction, run  # noqa: E402
-from bie_mpi.sif import FrontStations, even_extrapolate  # noqa: E402
+from bie_mpi.sif import FrontStations  # noqa: E402
 
 G, MESHES, SHAPES, ROWS = 0.3, (176, 256, 384), (1.0, 0.5), (2, 4)
 # study: (k2a values, odd harmonics, contact.min_ppw)
@@ -47,12 +46,9 @@ def solve(study, k2a, aspect, n_front, comm):
     if comm.rank != 0:
         return None
     values = {}
-    first = st.beta < np.pi / 2
     for rows in ROWS:
-        k_ii, k_iii = FrontStations(st.mesh, rows).sif(state["du_hat"], st.mat.nu)
-        peaks = [run._ratio(grid.peak(grid.to_samples(k[..., st.order])), st.static[i]) for i, k in enumerate((k_ii, k_iii))]
-        values[f"tip{rows}"] = (float(even_extrapolate(st.beta[first], peaks[0][first], 0.0)),
-                                float(even_extrapolate(st.beta[first], peaks[1][first], np.pi / 2)))
+        k_hat = FrontStations(st.mesh, rows).sif(state["du_hat"], st.mat.nu)
+        values[f"tip{rows}"] = st.peak_at_front(grid, [k[..., st.order] for k in k_hat])
     return {"study": study, "k2a": k2a, "aspect": aspect, "n_front": n_front, "time_s": time.perf_counter() - t0,
             "harmonics_assembled": [int(k) for k in resolved], "iterations": int(state["iterations"]),
             "converged": bool(state["converged"]), "values": values}

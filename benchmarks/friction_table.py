@@ -12,15 +12,13 @@ import json
 import time
 
 import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
-import numpy as np
 import petsc4py
 
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
 from bie_mpi import case as casemod, friction  # noqa: E402
-from bie_mpi.run import Setting, _ratio  # noqa: E402
-from bie_mpi.sif import even_extrapolate  # noqa: E402
+from bie_mpi.run import Setting  # noqa: E402
 
 
 def main():
@@ -53,10 +51,7 @@ def main():
             loop = time.perf_counter() - t1
             if comm.rank == 0:
                 k_hat = st.sif(state["du_hat"])
-                r = [_ratio(grid.peak(grid.to_samples(kh)), s) for kh, s in zip(k_hat, st.static)]
-                first = st.beta < np.pi / 2
-                r0 = even_extrapolate(st.beta[first], r[0][first], 0.0)
-                r90 = even_extrapolate(st.beta[first], r[1][first], np.pi / 2)
+                r0, r90 = st.peak_at_front(grid, k_hat)
                 row = {"a_over_b": 1 / args.aspect, "k2a": k2a, "g": g, "iterations": state["iterations"],
                        "converged": bool(state["converged"]), "loop_s": loop, "setup_s": setup,
                        "N": st.mesh.n, "resolved": len(hset.resolved), "harmonics": c["harmonics"],

@@ -23,8 +23,7 @@ from mpi4py import MPI  # noqa: E402
 
 from bie_mpi import case as casemod, friction, projection_baseline  # noqa: E402
 from bie_mpi.harmonics import HarmonicSet, odd_orders  # noqa: E402
-from bie_mpi.run import Setting, _ratio  # noqa: E402
-from bie_mpi.sif import even_extrapolate  # noqa: E402
+from bie_mpi.run import Setting  # noqa: E402
 
 
 class SharedRows:
@@ -51,10 +50,7 @@ def methods(c, gammas, shifted, plain):
 
 def peaks(st, grid, state):
     """|K_II/K_st|(β=0), |K_III/K_st|(β=90°), max over the period."""
-    r = [_ratio(grid.peak(grid.to_samples(kh)), s) for kh, s in zip(st.sif(state["du_hat"]), st.static)]
-    first = st.beta < np.pi / 2
-    return (float(even_extrapolate(st.beta[first], r[0][first], 0.0)),
-            float(even_extrapolate(st.beta[first], r[1][first], np.pi / 2)))
+    return st.peak_at_front(grid, st.sif(state["du_hat"]))
 
 
 def main():

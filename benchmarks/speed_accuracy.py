@@ -39,7 +39,7 @@ from mpi4py import MPI  # noqa: E402
 from bie_mpi import assembly, case as casemod, friction, run  # noqa: E402
 from bie_mpi.mesh import MeshError  # noqa: E402
 from bie_mpi.operator import Operator  # noqa: E402
-from bie_mpi.sif import FrontStations, even_extrapolate  # noqa: E402
+from bie_mpi.sif import FrontStations  # noqa: E402
 
 SHAPES = (1.0, 0.5)
 K2A = (0.0, 1.0, 3.0, 5.0)
@@ -104,9 +104,7 @@ def _case(c):
 
 def _at_front(st, k_ii, k_iii):
     """(|K_II/K_st|(β=0), |K_III/K_st|(β=90°)) from K at the sorted stations."""
-    first = st.beta < np.pi / 2
-    r2, r3 = run._ratio(k_ii, st.static[0]), run._ratio(k_iii, st.static[1])
-    return float(even_extrapolate(st.beta[first], r2[first], 0.0)), float(even_extrapolate(st.beta[first], r3[first], np.pi / 2))
+    return st.at_front(run._ratio(k_ii, st.static[0]), run._ratio(k_iii, st.static[1]))
 
 
 def _estimates(st, du):
@@ -152,11 +150,9 @@ def solve_contact(c, comm):
     hset.destroy()
     if comm.rank != 0:
         return None
-    k_hat = st.sif(state["du_hat"])
-    k_max = [grid.peak(grid.to_samples(kh)) for kh in k_hat]
     return {"N": st.mesh.n, "setup_s": t1 - t0, "loop_s": t2 - t1, "time_s": t2 - t0, "resolved": resolved,
             "iterations": state["iterations"], "converged": bool(state["converged"]),
-            "values": {"tip4": _at_front(st, k_max[0], k_max[1])}}
+            "values": {"tip4": st.peak_at_front(grid, st.sif(state["du_hat"]))}}
 
 
 def main():

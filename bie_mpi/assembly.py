@@ -12,7 +12,6 @@ aij -pc_factor_mat_solver_type mumps`, or `-ksp_type gmres -pc_type bjacobi`).
 import time
 
 import numpy as np
-from mpi4py import MPI
 from petsc4py import PETSc
 
 COMPLEX = np.iscomplexobj(np.zeros(1, dtype=PETSc.ScalarType))

@@ -91,6 +91,14 @@ class CaseError(ValueError):
 SEED_MATERIAL = {"E": 200.0e9, "nu": 0.25, "rho": 7800.0}
 
 
+def coarse_case(case):
+    """The case of the coarse mesh of mesh.richardson_n_front (None when it is 0)."""
+    n_front = case["mesh"]["richardson_n_front"]
+    if not n_front:
+        return None
+    return {**case, "mesh": {**case["mesh"], "n_front": n_front, "richardson_n_front": 0}}
+
+
 def defaults():
     """The case with every default filled in (REQUIRED keys left out)."""
     out = {}

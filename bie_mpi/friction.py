@@ -73,6 +73,13 @@ class TimeGrid:
         return (2.0 / self.nt) * np.tensordot(self.E.conj().T, f, axes=1)
 
 
+def load_hat(shape):
+    """Harmonics (K, N, 2) of the face load p*(θ) = Re e^{iθ} e1 (units τ): k = 1, component 1."""
+    p_hat = np.zeros(shape, dtype=complex)
+    p_hat[0, :, 0] = 1.0
+    return p_hat
+
+
 def project_disk(z, g):
     """Radial return onto |q| ≤ g for samples (..., 2): q = z · min(1, g/|z|)."""
     norm = np.linalg.norm(z, axis=-1, keepdims=True)
@@ -113,8 +120,7 @@ def solve(hset, grid, n_el, g, opts, comm, log):
     Returns on rank 0 a dict: du_hat (K, N, 2), q (Nt, N, 2), y (Nt, N, 2), history, converged.
     """
     K = len(grid.orders)
-    p_hat = np.zeros((K, n_el, 2), dtype=complex)
-    p_hat[0, :, 0] = 1.0                                    # p*(θ) = Re e^{iθ} e1
+    p_hat = load_hat((K, n_el, 2))
     state = None
     if comm.rank == 0:
         z = -grid.to_samples(p_hat)                         # start from full stick: q = −p*
@@ -159,8 +165,7 @@ def energy_balance(grid, areas, state, g):
     ≥ 0), numerical = π Σ_k Re(conj(ŝ_k)·(λ_k − ik) Δû_k) (the backward difference's damping, O(Δθ)).
     work_in = dissipation + radiated + numerical holds up to the residual y − q.
     """
-    p_hat = np.zeros_like(state["du_hat"])
-    p_hat[0, :, 0] = 1.0
+    p_hat = load_hat(state["du_hat"].shape)
     k = grid.orders[:, None, None]
     v = grid.to_samples(grid.rate[:, None, None] * state["du_hat"])
     dtheta = 2 * np.pi / grid.nt

@@ -16,7 +16,7 @@ the loop stops as diverged when the residual exceeds DIVERGED × its best so far
 """
 import numpy as np
 
-from .friction import G_FLOOR, project_disk
+from .friction import G_FLOOR, load_hat, project_disk
 
 # Diverged: residual above this factor times its best so far. Converging runs stayed within 1.4× their
 # best (penny, k2a 0.05–5, g 0.02–0.9, γ 0.05–4: 24 of 48 at n_front 64, K = 8; 16 of 48 at n_front
@@ -35,8 +35,7 @@ def solve(hset, grid, n_el, g, opts, comm, log):
     """
     K = len(grid.orders)
     gamma = opts["step"]
-    p_hat = np.zeros((K, n_el, 2), dtype=complex)
-    p_hat[0, :, 0] = 1.0                                    # p*(θ) = Re e^{iθ} e1
+    p_hat = load_hat((K, n_el, 2))
     state = None
     if comm.rank == 0:
         q = -grid.to_samples(p_hat)                         # start from full stick, as friction.solve

@@ -57,17 +57,18 @@ class Setting:
         self.beta = self.stations.beta[self.order]
         self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
         self.static_cache = {} if case["contact"] is not None else None
-        self.coarse = self._coarse_setting(case["mesh"]["richardson_n_front"])
+        self.coarse = self._coarse_setting()
 
-    def _coarse_setting(self, n_front):
+    def _coarse_setting(self):
         """The Setting of the coarse mesh of the Richardson extrapolation (None when off)."""
-        if not n_front:
+        coarse = casemod.coarse_case(self.case)
+        if coarse is None:
             return None
-        case = {**self.case, "mesh": {**self.case["mesh"], "n_front": n_front, "richardson_n_front": 0}}
         try:
-            return Setting(case)
+            return Setting(coarse)
         except meshmod.MeshError as exc:
-            raise meshmod.MeshError(f"mesh.richardson_n_front = {n_front}: the coarse mesh: {exc}") from None
+            raise meshmod.MeshError(f"mesh.richardson_n_front = {coarse['mesh']['n_front']}: "
+                                    f"the coarse mesh: {exc}") from None
 
     def release_static(self):
         """Free the shared static rows once every harmonic is assembled."""
@@ -101,10 +102,20 @@ class Setting:
             k_fine[i], richardson.front_interpolate(self.coarse.beta, k_coarse[i], self.beta, self.mesh.quarter, i),
             n_f, n_c) for i in (0, 1))
 
-    def sif_group(self, r_ii, r_iii, data):
+    def at_front(self, r_ii, r_iii):
+        """(r_ii at β = 0, r_iii at β = 90°) from values at the sorted stations of the first quadrant
+        (even extrapolation, sif.even_extrapolate)."""
         first = self.beta < np.pi / 2
-        attrs = {"KII_max_over_static_beta0": even_extrapolate(self.beta[first], r_ii[first], 0.0),
-                 "KIII_max_over_static_beta90": even_extrapolate(self.beta[first], r_iii[first], np.pi / 2),
+        return (float(even_extrapolate(self.beta[first], r_ii[first], 0.0)),
+                float(even_extrapolate(self.beta[first], r_iii[first], np.pi / 2)))
+
+    def peak_at_front(self, grid, k_hat):
+        """at_front of max over the period |K| / |K_static| from SIF harmonics (K_II, K_III), each (K, M)."""
+        return self.at_front(*(_ratio(grid.peak(grid.to_samples(kh)), s) for kh, s in zip(k_hat, self.static)))
+
+    def sif_group(self, r_ii, r_iii, data):
+        at_0, at_90 = self.at_front(r_ii, r_iii)
+        attrs = {"KII_max_over_static_beta0": at_0, "KIII_max_over_static_beta90": at_90,
                  "method": self.sv["sif_method"], "rows": self.sv["sif_rows"],
                  "richardson_n_front": self.case["mesh"]["richardson_n_front"]}
         root_a = self.tau * np.sqrt(self.a)

@@ -140,16 +140,16 @@ def estimate(case, frictions):
     3 × 16 (2N)² bytes over the ranks. Time: assembly 2.0e-6 N² s per harmonic on 2 ranks and
     0.2 s per 1000 unknowns² of projection loop (penny, n_front 256, measured December 2026). With
     mesh.richardson_n_front (no contact) the coarse mesh's assembly time is added, not its memory:
-    it is solved after the main mesh's system is freed.
+    it is solved after the main mesh's system is freed (run._no_contact).
     """
     n = meshmod.build(case).n
     harmonics = max([1] + [case["contact"]["harmonics"] if f is not None else 1 for f in frictions])
     per = 3 * 16 * (2 * n) ** 2 / 2
     loops = sum(1 for f in frictions if f is not None)
     seconds = harmonics * 2.0e-6 * n * n + loops * 0.2 * (2 * n / 1000.0) ** 2 * harmonics
-    if case["mesh"]["richardson_n_front"]:
-        m = meshmod.build({**case, "mesh": {**case["mesh"], "n_front": case["mesh"]["richardson_n_front"]}}).n
-        seconds += 2.0e-6 * m * m
+    coarse = casemod.coarse_case(case)
+    if coarse is not None:
+        seconds += 2.0e-6 * meshmod.build(coarse).n ** 2
     return harmonics * per, seconds, n
 
 
@@ -157,7 +157,7 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
     """Solve one task (every friction value, shared factorisations) and write its file on rank 0."""
     from . import friction as fr, output
     from .harmonics import HarmonicSet
-    from .run import Setting, contact_groups, log, no_contact_groups, provenance
+    from .run import Setting, _no_contact, contact_groups, log, no_contact_groups, provenance
 
     path = task_path(spec, folder, task_id)
     if os.path.exists(path) and not overwrite:
@@ -168,8 +168,12 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
     first = next((f for f in frictions if f is not None), None)
     case = task_case(base, params, first)
     st = Setting(case)
+    # mesh.richardson_n_front is for no contact only (case.validate): such a task is one case run
+    two_meshes = st.coarse is not None
     t0 = time.perf_counter()
-    if first is None:                       # no contact at all: H_1 alone
+    if two_meshes:
+        grid = hset = None
+    elif first is None:                     # no contact at all: H_1 alone
         grid = None
         hset = HarmonicSet(comm, st.operator, st.mesh.n, [1], [0.0], 0.0, free=True)
     else:
@@ -179,15 +183,11 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
     for f in frictions:
         t1 = time.perf_counter()
         case_f = task_case(base, params, f)
-        if f is None:
+        if two_meshes:
+            res = _no_contact(st, comm)[0]
+        elif f is None:
             du = hset.solve_free(st.operator().load(1.0))
-            du_coarse = None
-            if st.coarse is not None:       # mesh.richardson_n_front: the coarse mesh's free solution too
-                coarse = HarmonicSet(comm, st.coarse.operator, st.coarse.mesh.n, [1], [0.0], 0.0, free=True)
-                du_coarse = coarse.solve_free(st.coarse.operator().load(1.0))
-                coarse.destroy()
-            res = no_contact_groups(st, du.reshape(-1, 2), du_coarse if du_coarse is None else
-                                    du_coarse.reshape(-1, 2)) if comm.rank == 0 else None
+            res = no_contact_groups(st, du.reshape(-1, 2)) if comm.rank == 0 else None
         else:
             st.case = case_f
             g = f * case_f["contact"]["normal_pressure"] / st.tau
@@ -203,7 +203,8 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
                     groups[f"{label(f)}/{name}"] = (res[name][0], dict(res[name][1]))
             groups[f"{label(f)}/sif"][1].update(converged=bool(conv["converged"]), case=casemod.dump(case_f),
                                                  seconds=time.perf_counter() - t1)
-    hset.destroy()
+    if hset is not None:
+        hset.destroy()
     if comm.rank == 0:
         attrs = provenance(case, comm)
         attrs.update(task=task_id, params=yaml.safe_dump(params), setup_seconds=setup)
