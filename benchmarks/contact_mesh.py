@@ -22,7 +22,7 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import case as casemod, friction, run  # noqa: E402
+from bie_mpi import case as casemod, friction, richardson, run  # noqa: E402
 from bie_mpi.sif import FrontStations  # noqa: E402
 
 G, MESHES, SHAPES, ROWS = 0.3, (176, 256, 384), (1.0, 0.5), (2, 4)
@@ -54,10 +54,6 @@ def solve(study, k2a, aspect, n_front, comm):
             "converged": bool(state["converged"]), "values": values}
 
 
-def _rich(n1, n2, v1, v2):
-    return v2 + (v2 - v1) * (1 / n2) / (1 / n1 - 1 / n2)
-
-
 def summary(runs):
     """Lines: per study, k2a, shape and estimator, the error of each mesh (and for the fixed study of
     the two-mesh 176 → 256 value) against the reference: Richardson over 256/384 (fixed), the 384
@@ -71,12 +67,14 @@ def summary(runs):
                     continue
                 for est in (f"tip{r}" for r in ROWS):
                     v = {n: by[n]["values"][est] for n in MESHES}
-                    ref = ([_rich(256, 384, v[256][i], v[384][i]) for i in (0, 1)] if study == "fixed" else v[384])
+                    ref = ([richardson.extrapolate(v[384][i], v[256][i], 384, 256) for i in (0, 1)]
+                           if study == "fixed" else v[384])
                     err = lambda x: "/".join(f"{100 * (x[i] / ref[i] - 1):+.2f}" for i in (0, 1))  # noqa: E731
                     line = (f"{study} k2a={k2a:g} a/b={1 / aspect:g} {est}: "
                             + "  ".join(f"{n} {by[n]['harmonics_assembled']}: {err(v[n])} %" for n in MESHES))
                     if study == "fixed":
-                        line += f"  two meshes 176->256: {err([_rich(176, 256, v[176][i], v[256][i]) for i in (0, 1)])} %"
+                        two = [richardson.extrapolate(v[256][i], v[176][i], 256, 176) for i in (0, 1)]
+                        line += f"  two meshes 176->256: {err(two)} %"
                     out.append(line + f"  (reference {ref[0]:.5f} {ref[1]:.5f})")
     return out
 
