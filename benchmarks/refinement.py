@@ -27,7 +27,7 @@ def study(aspect, k2a, n_fronts, method="tip"):
     rows = []
     for nf in n_fronts:
         raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": aspect},
-               "load": {"k2a": k2a}, "mesh": {"n_front": nf, "band_rings": 4},
+               "load": {"k2a": k2a}, "mesh": {"n_front": nf, "band_rings": 4, "richardson_n_front": 0},
                "solver": {"sif_method": method}, "output": {"path": "unused.h5"}}
         case = casemod.validate(raw)
         t = time.perf_counter()

@@ -36,7 +36,7 @@ FRICTIONS = (0.02, 0.3, 0.9)
 
 def _case(n_front, k2a, symmetry="quarter", harmonics=None):
     raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": 1.0},
-           "load": {"k2a": k2a}, "mesh": {"n_front": n_front}, "solver": {"symmetry": symmetry},
+           "load": {"k2a": k2a}, "mesh": {"n_front": n_front, "richardson_n_front": 0}, "solver": {"symmetry": symmetry},
            "output": {"path": "unused.h5"}}
     if harmonics:
         raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0, "harmonics": harmonics, "report_every": 10 ** 9}

@@ -94,7 +94,7 @@ def key(c):
 def _case(c):
     raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": c["aspect"]},
            "load": {"k2a": c["k2a"]}, "mesh": {"n_front": c["n_front"], "front_ratio": c.get("front_ratio", 1.0),
-                    "front_grading": c.get("front_grading", 1.0)},
+                    "front_grading": c.get("front_grading", 1.0), "richardson_n_front": 0},
            "solver": {"kernel": c.get("kernel", "hybrid")}, "output": {"path": "unused.h5"}}
     if c["knob"] == "harmonics":
         raw["contact"] = {"friction": CONTACT_G, "normal_pressure": 1.0, "harmonics": c["harmonics"],

@@ -44,7 +44,7 @@ DEFAULT_N_FRONT = 256
 def _case(n_front, symmetry, aspect, k2a, harmonics, g, out):
     from . import case as casemod
     raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": aspect},
-           "load": {"k2a": k2a}, "mesh": {"n_front": n_front}, "solver": {"symmetry": symmetry},
+           "load": {"k2a": k2a}, "mesh": {"n_front": n_front, "richardson_n_front": 0}, "solver": {"symmetry": symmetry},
            "output": {"path": out}}
     free = casemod.validate(raw)
     raw["contact"] = {"friction": g, "normal_pressure": 1.0, "harmonics": harmonics, "report_every": 10 ** 9}

@@ -13,6 +13,14 @@ import shlex
 import yaml
 
 REQUIRED = object()
+AUTO = "auto"
+
+# mesh.richardson_n_front: auto turns the two-mesh extrapolation on without contact from this
+# n_front up, with the coarse mesh at AUTO_COARSE of it (176 for 256: |SIF error| <= 0.24 % for
+# 0 <= k2a <= 6, a/b = 1 and 2, docs/performance.md section 2). Coarser pairs are not asymptotic
+# enough to extrapolate (and with friction no pair is: benchmarks/contact_mesh.py).
+AUTO_MIN_N_FRONT = 256
+AUTO_COARSE = 11 / 16
 
 # n_front = 4096 is ~356 000 quarter elements, a dense matrix of ~8 TB: far beyond any run this
 # solver is for, and the largest mesh rank 0 still builds in seconds to tens of seconds before the
@@ -49,14 +57,14 @@ SCHEMA = {
         "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
         "front_grading": (1.0, float, lambda v: 0.0 <= v <= 2.0,
                           "exponent α of the curvature grading of the front pieces (length ∝ κ^−α), 0..2"),
-        "richardson_n_front": (0, int, lambda v: v == 0 or (16 <= v <= MAX_N_FRONT and v % 4 == 0),
-                               "0 (off) or n_front of a coarser mesh whose SIFs extrapolate the main mesh's: "
+        "richardson_n_front": (AUTO, int, lambda v: v == 0 or (16 <= v <= MAX_N_FRONT and v % 4 == 0),
+                               "auto, 0 (off) or n_front of a coarser mesh whose SIFs extrapolate the main mesh's: "
                                "a multiple of 4, 16..mesh.n_front − 4"),
     },
     "solver": {
         "symmetry": ("quarter", str, lambda v: v in ("quarter", "full"), "quarter | full"),
         "sif_method": ("tip", str, lambda v: v in ("tip", "sqrt", "front"), "tip | sqrt | front"),
-        "sif_rows": (4, int, lambda v: 2 <= v <= 8, "element rows used by the SIF fit, 2..8"),
+        "sif_rows": (AUTO, int, lambda v: 2 <= v <= 8, "auto or element rows used by the SIF fit, 2..8"),
         "kernel": ("hybrid", str, lambda v: v in ("hybrid", "series", "closed"), "hybrid | series | closed"),
         "near_factor": (3.0, float, lambda v: 0 <= v <= 50, "refined quadrature within this many element sizes, 0..50"),
     },
@@ -89,6 +97,21 @@ class CaseError(ValueError):
 # The material of the seed's numerical section (§4), as in cases/*.yaml: benchmarks and tests build
 # their cases on it.
 SEED_MATERIAL = {"E": 200.0e9, "nu": 0.25, "rho": 7800.0}
+
+
+def auto_coarse(n_front):
+    """The coarse n_front that mesh.richardson_n_front = auto gives without contact (0 = one mesh)."""
+    return 4 * round(AUTO_COARSE * n_front / 4) if n_front >= AUTO_MIN_N_FRONT else 0
+
+
+def _resolve_auto(case, as_contact):
+    """Replace `auto`: two meshes (coarse auto_coarse) without contact, the tip fit on 2 rows with
+    two meshes and on 4 with one (each the most accurate in docs/figures/speed_accuracy.png)."""
+    mesh, solver = case["mesh"], case["solver"]
+    if mesh["richardson_n_front"] == AUTO:
+        mesh["richardson_n_front"] = 0 if as_contact else auto_coarse(mesh["n_front"])
+    if solver["sif_rows"] == AUTO:
+        solver["sif_rows"] = 2 if mesh["richardson_n_front"] else min(4, mesh["band_rings"])
 
 
 def coarse_case(case):
@@ -165,8 +188,10 @@ def _coerce(path, value, typ, check, allowed):
     return value
 
 
-def validate(raw):
-    """Check a parsed case against SCHEMA; return the resolved case (defaults filled in)."""
+def validate(raw, as_contact=False):
+    """Check a parsed case against SCHEMA; return the resolved case (defaults filled in, `auto`
+    replaced). as_contact resolves `auto` as for a contact run although contact is null (the
+    no-contact curve of a sweep task that shares the friction runs' factorisations)."""
     if not isinstance(raw, dict):
         raise CaseError(f"case: must be a mapping of sections {sorted(SCHEMA)}, got {type(raw).__name__}")
     case = {}
@@ -194,8 +219,11 @@ def validate(raw):
                 if default is REQUIRED:
                     raise CaseError(f"{sec}.{key}: missing; required, {allowed}")
                 case[sec][key] = default
+            elif default == AUTO and given[key] == AUTO:
+                case[sec][key] = AUTO
             else:
                 case[sec][key] = _coerce(f"{sec}.{key}", given[key], typ, check, allowed)
+    _resolve_auto(case, as_contact or case["contact"] is not None)
     rows, rings = case["solver"]["sif_rows"], case["mesh"]["band_rings"]
     if rows > rings:
         raise CaseError(f"solver.sif_rows = {rows}: must be <= mesh.band_rings = {rings} (the SIF reads band rows)")

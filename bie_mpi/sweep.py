@@ -110,8 +110,9 @@ def tasks(spec):
     return [(i, dict(zip(keys, combo))) for i, combo in enumerate(itertools.product(*grids))]
 
 
-def task_case(base, params, friction):
-    """The resolved case of one task at one friction value (None = no contact)."""
+def task_case(base, params, friction, shared=False):
+    """The resolved case of one task at one friction value (None = no contact); shared: the
+    no-contact curve rides on a friction task's factorisations (`auto` resolved as with contact)."""
     raw = copy.deepcopy(base)
     for key, value in params.items():
         casemod.apply_override(raw, f"{key}={yaml.safe_dump(value, default_flow_style=True).splitlines()[0]}")
@@ -122,7 +123,7 @@ def task_case(base, params, friction):
         contact.setdefault("normal_pressure", 1.0)
         contact["friction"] = friction
         raw["contact"] = contact
-    return casemod.validate(raw)
+    return casemod.validate(raw, as_contact=shared)
 
 
 def task_path(spec, folder, task_id):
@@ -182,7 +183,7 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
     groups = {}
     for f in frictions:
         t1 = time.perf_counter()
-        case_f = task_case(base, params, f)
+        case_f = task_case(base, params, f, shared=first is not None)
         if two_meshes:
             res = _no_contact(st, comm)[0]
         elif f is None:
@@ -319,7 +320,7 @@ def _check_spec(path):
         checked = set()
         for _, params in todo:
             for f in spec[FRICTION_KEY]:
-                case = task_case(base, params, f)
+                case = task_case(base, params, f, shared=any(x is not None for x in spec[FRICTION_KEY]))
                 geometry = (case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()))
                 if geometry not in checked:
                     meshmod.build(case)

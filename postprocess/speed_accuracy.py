@@ -10,8 +10,9 @@ same mesh's static value, since the harmonics knob isolates the time discretisat
 Richardson extrapolation over the two finest meshes with order 1 (the harmonics: the two largest K,
 order 2). The same extrapolation at k2a = 0 against the exact values is printed as its check.
 The curve "two meshes" is the solver's own two-mesh extrapolation (mesh.richardson_n_front) over
-consecutive meshes of the sequence, its time that of both; the recommended no-contact setting
-(176 → 256, tip with 2 rows) is the star, the one-mesh default (256, tip with 4 rows) the diamond.
+consecutive meshes of the sequence, its time that of both; the default no-contact setting
+(176 → 256, tip with 2 rows: mesh.richardson_n_front and solver.sif_rows auto) is the star, one
+mesh (256, tip with 4 rows: richardson_n_front 0) the diamond.
 """
 import argparse
 import json
@@ -28,9 +29,11 @@ import numpy as np  # noqa: E402
 TARGET = 0.5
 # The mesh of the seed sweep (jobs/seed_figs.yaml), whose accuracy is printed too.
 SWEEP_N_FRONT = 176
-DEFAULT = {"n_front": 256, "estimator": "tip4", "front_ratio": 1.0, "kernel": "hybrid", "harmonics": 16}
-# The recommended no-contact setting (cases/*_richardson.yaml): mesh.richardson_n_front 176 under
-# n_front 256, tip estimator with 2 rows — drawn as the star; the one-mesh default as a diamond.
+# One mesh (mesh.richardson_n_front 0, what friction runs use): n_front 256, tip on 4 rows — the diamond;
+# 16 odd harmonics, the contact default — the star of the harmonics chart.
+ONE_MESH = {"n_front": 256, "estimator": "tip4", "harmonics": 16}
+# The default no-contact setting (richardson_n_front and sif_rows auto): the SIFs of n_front 256
+# extrapolated with 176, tip estimator on 2 rows — drawn as the star.
 RICHARDSON = {"coarse": 176, "fine": 256, "estimator": "tip2"}
 # Order of the extrapolation: the tip estimator's leading error is O(h) (measured static rates
 # h^0.7–1.0); with p = 1 the exact static values are recovered to ≤ 0.07 % (printed by main()).
@@ -160,11 +163,11 @@ def chart_free(runs, refs, out):
             if RICHARDSON["coarse"] in pick and RICHARDSON["fine"] in pick:
                 (_, _, v, t), = two_mesh([pick[RICHARDSON["coarse"]], pick[RICHARDSON["fine"]]], RICHARDSON["estimator"])
                 ax.loglog([t], [error(v, ref)], "*", ms=15, mfc="gold", mec="k", zorder=5,
-                          label="recommended: 176 → 256, tip 2 rows")
-            d = next((r for r in mesh if r["config"]["n_front"] == DEFAULT["n_front"]), None)
+                          label="default: 176 → 256, tip 2 rows")
+            d = next((r for r in mesh if r["config"]["n_front"] == ONE_MESH["n_front"]), None)
             if d:
                 ax.loglog([d["time_s"]], [error(d["values"]["tip4"], ref)], "D", ms=8, mfc="gold", mec="k",
-                          label="one-mesh default (256, tip 4 rows)", zorder=5)
+                          label="one mesh (256, tip 4 rows)", zorder=5)
             ax.axhline(TARGET, color="grey", lw=0.8, ls="--")
             ax.set_title(f"a/b = {1 / aspect:g}, k2a = {k2a:g}" + (" (exact ref.)" if k2a == 0 else " (Richardson ref.)"),
                          fontsize=9)
@@ -205,7 +208,7 @@ def chart_harmonics(runs, refs_h, out):
                 ax.annotate(f"K={r['config']['harmonics']}", (r["time_s"], x), fontsize=6, xytext=(2, 2),
                             textcoords="offset points")
                 rows.append(("harmonics", aspect, k2a, f"K={r['config']['harmonics']}", r["time_s"], x))
-                if r["config"]["harmonics"] == DEFAULT["harmonics"]:
+                if r["config"]["harmonics"] == ONE_MESH["harmonics"]:
                     ax.loglog([r["time_s"]], [x], "*", ms=14, mfc="gold", mec="k", zorder=5)
         ax.axhline(TARGET, color="grey", lw=0.8, ls="--")
         ax.set_title(f"a/b = {1 / aspect:g}, contact g = 0.3: odd harmonics K (star: default 16)", fontsize=9)
@@ -242,9 +245,9 @@ def richardson_table(runs, refs, coarse=RICHARDSON["coarse"], fine=RICHARDSON["f
     return rows
 
 
-def default_table(runs, refs, n_front=DEFAULT["n_front"]):
+def one_mesh_table(runs, refs, n_front=ONE_MESH["n_front"]):
     """Rows (a/b, k2a, error K_II %, error K_III %, larger error in units of K_st %, reference spread %,
-    time s) of the default mesh."""
+    time s) of one mesh."""
     rows = []
     for (aspect, k2a), (ref, ext) in sorted(refs.items(), key=lambda kv: (-kv[0][0], kv[0][1])):
         d = next((r for r in runs if r["config"]["knob"] == "mesh" and r["config"]["aspect"] == aspect
@@ -288,13 +291,13 @@ def main(argv=None):
         print(f"  check of the reference, a/b={1 / c['aspect']:g} k2a={c['k2a']:g}: Richardson over n_front "
               f"{n0}/{c['n_front']} {ext[0]:.5f} {ext[1]:.5f}, i.e. {100 * (ext[0] / ref[0] - 1):+.3f} % / "
               f"{100 * (ext[1] / ref[1] - 1):+.3f} % from the reference")
-    for n_front in (DEFAULT["n_front"], SWEEP_N_FRONT):
+    for n_front in (ONE_MESH["n_front"], SWEEP_N_FRONT):
         print(f"n_front {n_front} (tip 4 rows, hybrid kernel, front_grading 1): error against the reference; spread = "
               "Richardson over the two finest meshes against the next pair")
         print("  a/b  k2a   K_II(0) [%]  K_III(90) [%]  of K_st [%]  spread [%]  time [s]")
-        for row in default_table(runs, refs, n_front):
+        for row in one_mesh_table(runs, refs, n_front):
             print("  %3g %4g   %+9.3f   %+9.3f   %9.3f   %8.3f   %7.2f" % row)
-    print(f"recommended no-contact setting: n_front {RICHARDSON['fine']}, richardson_n_front {RICHARDSON['coarse']}, "
+    print(f"default no-contact setting: n_front {RICHARDSON['fine']}, richardson_n_front {RICHARDSON['coarse']}, "
           f"{RICHARDSON['estimator']}: error against the reference (time = both meshes)")
     print("  a/b  k2a   K_II(0) [%]  K_III(90) [%]  time [s]")
     for row in richardson_table(runs, refs):

@@ -35,9 +35,10 @@ def err(raw):
 def test_defaults_filled_in():
     case = validate(minimal())
     assert case["load"]["tau"] == 1.0
+    # no contact, n_front 256: the two-mesh default (richardson_n_front auto = 176, tip fit on 2 rows)
     assert case["mesh"] == {"n_front": 256, "band_rings": 4, "front_ratio": 1.0, "front_grading": 1.0,
-                            "richardson_n_front": 0}
-    assert case["solver"] == {"symmetry": "quarter", "sif_method": "tip", "sif_rows": 4,
+                            "richardson_n_front": 176}
+    assert case["solver"] == {"symmetry": "quarter", "sif_method": "tip", "sif_rows": 2,
                               "kernel": "hybrid", "near_factor": 3.0}
     assert case["petsc_options"] == ""
     assert case["output"] == {"path": "results/out.h5"}
@@ -47,6 +48,46 @@ def test_defaults_filled_in():
     for sec, spec in SCHEMA.items():
         if isinstance(spec, dict):
             assert set(case[sec]) == set(spec)
+
+
+@pytest.mark.parametrize("n_front,contact,coarse,rows", [
+    (256, None, 176, 2), (384, None, 264, 2), (512, None, 352, 2),   # 11/16 of n_front, multiple of 4
+    (252, None, 0, 4), (176, None, 0, 4), (64, None, 0, 4),          # below 256: one mesh
+    (256, {"friction": 0.3, "normal_pressure": 1.0}, 0, 4),          # friction: one mesh
+])
+def test_auto_resolution(n_front, contact, coarse, rows):
+    raw = minimal()
+    raw["mesh"] = {"n_front": n_front, "richardson_n_front": "auto"}
+    raw["solver"] = {"sif_rows": "auto"}
+    raw["contact"] = contact
+    case = validate(raw)
+    assert (case["mesh"]["richardson_n_front"], case["solver"]["sif_rows"]) == (coarse, rows)
+
+
+def test_auto_as_contact_and_explicit_values_win():
+    raw = minimal()
+    case = validate(raw, as_contact=True)       # a sweep's no-contact curve on friction factorisations
+    assert case["mesh"]["richardson_n_front"] == 0 and case["solver"]["sif_rows"] == 4
+    raw["mesh"] = {"richardson_n_front": 0}
+    assert validate(raw)["solver"]["sif_rows"] == 4       # one mesh: 4 rows
+    raw["mesh"] = {"richardson_n_front": 128}
+    raw["solver"] = {"sif_rows": 3}
+    case = validate(raw)
+    assert case["mesh"]["richardson_n_front"] == 128 and case["solver"]["sif_rows"] == 3
+    raw["mesh"] = {"band_rings": 3, "richardson_n_front": 0}
+    raw["solver"] = {}
+    assert validate(raw)["solver"]["sif_rows"] == 3       # auto never asks for more rows than the band has
+
+
+@pytest.mark.parametrize("key,value", [("mesh.richardson_n_front", "Auto"), ("solver.sif_rows", "two"),
+                                       ("mesh.n_front", "auto")])
+def test_auto_only_where_allowed(key, value):
+    raw = minimal()
+    sec, k = key.split(".")
+    raw.setdefault(sec, {})[k] = value
+    msg = err(raw)
+    assert msg.startswith(f"{key} = {value!r}: must be int, ")
+    assert msg.split(": must be int, ")[1].startswith("auto") == (key != "mesh.n_front")
 
 
 def test_defaults_function_leaves_out_required():
@@ -324,7 +365,7 @@ def test_yaml_not_a_mapping(tmp_path):
         load_case(str(p))
 
 
-@pytest.mark.parametrize("name", ["penny.yaml", "ellipse_a2.yaml", "penny_richardson.yaml", "ellipse_a2_richardson.yaml"])
+@pytest.mark.parametrize("name", ["penny.yaml", "ellipse_a2.yaml"])
 def test_shipped_cases_validate(name):
     from mpi_util import REPO_ROOT
     case = load_case(str(REPO_ROOT / "cases" / name))

@@ -16,13 +16,17 @@ from bie_mpi.operator import Operator  # noqa: E402
 from bie_mpi.run import solve_case  # noqa: E402
 from mpi_util import REPO_ROOT  # noqa: E402
 
-# The tolerance against the independent semi-analytical values (README table); measured on the
-# default mesh: K_II −0.14 % / −0.34 %, K_III +0.37 % / +0.20 % at k2a = 1 / 2.
-REF_TOL = 0.01
+# Against the independent semi-analytical values (README table), the speed-accuracy issue's 0.5 % in
+# the default setting (n_front 256 extrapolated with 176, tip on 2 rows); measured: K_II −0.18 % /
+# −0.19 %, K_III −0.03 % / −0.04 % at k2a = 1 / 2 (256 alone, tip on 4 rows: −0.14 % / −0.34 %,
+# +0.37 % / +0.20 %). The static end of the n_front 96 curve keeps the core issue's 1 % (CURVE_STATIC_TOL).
+REF_TOL = 0.005
+CURVE_STATIC_TOL = 0.01
 REFERENCE = {1.0: (1.1426, 1.1371), 2.0: (1.2356, 1.1795)}   # k2a: (|K_II|/K_st, |K_III|/K_st)
 # README: for the penny the ratio does not depend on θ. Spread (max − min)/value of the station ratios
-# on the default mesh: measured 3.9e-10 / 2.3e-11 (k2a = 1) and 6.8e-10 / 1.4e-10 (k2a = 2) — the
-# band is identical at every station of a penny; bound 1e-6.
+# in the default setting: measured 2.0e-8 / 1.4e-8 (k2a = 1) and 3.8e-8 / 1.8e-8 (k2a = 2): the band is
+# identical at every station of a penny, the rest is the spline carrying the coarse mesh's K to the
+# fine stations (one mesh alone: below 7e-10); bound 1e-6.
 THETA_SPREAD_TOL = 1e-6
 # Curve k2a = 0, 0.5, ..., 6 on n_front = 96.
 K2A = np.arange(0.0, 6.0 + 1e-9, 0.5)
@@ -66,10 +70,10 @@ def curve(n_front, ks=K2A):
     return np.array([ratios(solve(n_front, k)) for k in ks])
 
 
-# --- reference values on the default mesh ------------------------------------------------------
+# --- reference values in the default setting ------------------------------------------------------
 
 @pytest.mark.parametrize("k2a", sorted(REFERENCE))
-def test_default_mesh_reference_values(k2a):
+def test_default_setting_reference_values(k2a):
     raw = yaml.safe_load((REPO_ROOT / "cases" / "penny.yaml").read_text())
     nf = raw["mesh"]["n_front"]
     assert nf == 256
@@ -81,7 +85,7 @@ def test_default_mesh_reference_values(k2a):
 
 
 @pytest.mark.parametrize("k2a", sorted(REFERENCE))
-def test_default_mesh_ratio_independent_of_theta(k2a):
+def test_default_setting_ratio_independent_of_theta(k2a):
     ds, attrs = solve(256, k2a)["sif"]
     for key, attr in (("KII_over_static", "KII_max_over_static_beta0"),
                       ("KIII_over_static", "KIII_max_over_static_beta90")):
@@ -104,7 +108,7 @@ def test_curve_starts_at_static_and_is_smooth():
     c = curve(96)
     assert np.all(np.isfinite(c)) and np.all(c > 0)
     # k2a = 0 is the static solution: the ratio is the static SIF error (< 1 %)
-    assert np.all(np.abs(c[0] - 1) < REF_TOL)
+    assert np.all(np.abs(c[0] - 1) < CURVE_STATIC_TOL)
     d2 = np.abs(c[2:] - 2 * c[1:-1] + c[:-2]) / np.abs(c[1:-1])
     assert d2.max() < SECOND_DIFF_TOL, d2.max(axis=0)
 

@@ -70,7 +70,7 @@ def test_static_penny_extrapolation_reduces_the_error():
 
 @pytest.mark.parametrize("mesh, contact, message", [
     ({"n_front": 128, "richardson_n_front": 128}, None, "mesh.richardson_n_front = 128: must be < mesh.n_front = 128"),
-    ({"n_front": 128, "richardson_n_front": 98}, None, "mesh.richardson_n_front = 98: must be 0 (off) or"),
+    ({"n_front": 128, "richardson_n_front": 98}, None, "mesh.richardson_n_front = 98: must be auto, 0 (off) or"),
     ({"n_front": 128, "richardson_n_front": 96}, {"friction": 0.3, "normal_pressure": 1.0},
      "mesh.richardson_n_front = 96: only for contact: null"),
 ])

@@ -15,11 +15,14 @@ from bie_mpi.run import solve_case  # noqa: E402
 from bie_mpi.sif import FrontStations, even_extrapolate, static_sif  # noqa: E402
 from mpi_util import REPO_ROOT  # noqa: E402
 
-# The issue's tolerance for K_II(β=0) and K_III(β=90°) on the shipped default meshes
-# (measured: penny −0.33 % / +0.16 %, a/b = 2 −0.69 % / +0.04 %).
-SIF_TOL = 0.01
-# Same 1 % for the ratio at every front station (measured worst 0.69 %, a/b = 2).
-STATION_TOL = 0.01
+# The speed-accuracy issue's tolerance for K_II(β=0) and K_III(β=90°) in the shipped default
+# setting (n_front 256 extrapolated with 176, tip fit on 2 rows; measured: penny −0.17 % / −0.02 %,
+# a/b = 2 −0.23 % / +0.16 %; the 256 mesh alone, tip on 4 rows: −0.33 % / +0.16 %, −0.69 % / +0.04 %).
+SIF_TOL = 0.005
+# Same 0.5 % for the ratio at every front station (measured worst 0.25 %, a/b = 2).
+STATION_TOL = 0.005
+# The one-mesh discretisation tests read the tip fit on the one-mesh default of 4 rows.
+ONE_MESH_ROWS = 4
 # The seed's eq. (26) on the front element is ~+25 % high (README calibration facts: ρ_0 = √(π/2));
 # it must stay above 20 % on every mesh (measured 22.6 %, 24.0 %, 24.5 % for n_front 64, 128, 256).
 FRONT_BIAS_MIN = 0.20
@@ -57,8 +60,9 @@ class Result:
         self.mesh = meshmod.build(case)
 
     def estimator_errors(self, method):
-        """(K_II(0)/K_st − 1, |K_III(90°)|/|K_st| − 1) for an estimator applied to the solved Δu."""
-        st = FrontStations(self.mesh, self.case["solver"]["sif_rows"])
+        """(K_II(0)/K_st − 1, |K_III(90°)|/|K_st| − 1) for an estimator on ONE_MESH_ROWS applied to
+        the solved Δu (the main mesh's own: at n_front 256 the default run also solves 176)."""
+        st = FrontStations(self.mesh, ONE_MESH_ROWS)
         k2, k3 = st.sif(self.du, self.nu, method)
         s2, s3 = static_sif(st.beta, self.mesh.aspect, self.nu)
         o = np.argsort(st.beta)
@@ -75,6 +79,7 @@ _cache = {}
 
 
 def solved(name, n_front):
+    """The static run of a shipped case on n_front (at 256 the default two-mesh setting)."""
     key = (name, n_front)
     if key not in _cache:
         _cache[key] = Result(load_raw(name, load__k2a=0, mesh__n_front=n_front))
@@ -82,9 +87,10 @@ def solved(name, n_front):
 
 
 @pytest.mark.parametrize("name", ["penny", "ellipse_a2"])
-def test_default_mesh_sifs_within_1_percent(name):
+def test_default_setting_sifs_within_half_percent(name):
     case = load_raw(name)
     assert case["mesh"]["n_front"] == 256 and case["solver"]["sif_method"] == "tip"
+    assert case["mesh"]["richardson_n_front"] == 176 and case["solver"]["sif_rows"] == 2
     r = solved(name, case["mesh"]["n_front"])
     e2, e3 = r.attr_errors()
     assert abs(e2) < SIF_TOL, f"K_II(0) error {e2:+.4%}"

@@ -286,3 +286,18 @@ def test_shipped_specs_list(spec):
     res = _ok(_sweep("list", REPO_ROOT / "jobs" / spec, "--dry-run"))
     count = int(re.search(r"^(\d+) tasks", res.stdout.splitlines()[-1]).group(1))
     assert count > 0 and len([ln for ln in res.stdout.splitlines() if "friction" in ln]) == count
+
+
+def test_no_contact_curve_on_friction_factorisations_resolves_auto_as_contact():
+    """In a sweep with friction values the no-contact curve is solved on the friction task's mesh and
+    factorisation of H_1: `auto` then means one mesh (as with contact), so that its recorded case is
+    what was solved and merge finds one solver setting; a no-contact-only sweep gets the two meshes."""
+    from bie_mpi import case as casemod, sweep
+    base = yaml.safe_load(PENNY.read_text())
+    shared = sweep.task_case(base, {}, None, shared=True)
+    alone = sweep.task_case(base, {}, None)
+    with_friction = sweep.task_case(base, {}, 0.3)
+    assert (shared["mesh"]["richardson_n_front"], shared["solver"]["sif_rows"]) == (0, 4)
+    assert (alone["mesh"]["richardson_n_front"], alone["solver"]["sif_rows"]) == (176, 2)
+    core = [sweep.settings_signature(casemod.dump(c), core=True) for c in (shared, with_friction)]
+    assert core[0] == core[1]
