@@ -41,6 +41,20 @@ def lu_flops(n):
     return (8.0 / 3.0 if COMPLEX else 2.0 / 3.0) * float(n) ** 3
 
 
+def _factor_in_place(pc):
+    """PCFactorSetUseInPlace (not wrapped by petsc4py 3.18), through the options database: the LU
+    overwrites the operator instead of a second n × n copy. Only for preonly + LU, where the operator
+    itself is never applied; `-pc_factor_in_place false` on the command line keeps the copy."""
+    opts = PETSc.Options()
+    if opts.hasName("pc_factor_in_place"):
+        return
+    opts.setValue("pc_factor_in_place", "true")
+    try:
+        pc.setFromOptions()
+    finally:
+        opts.delValue("pc_factor_in_place")
+
+
 class DenseSystem:
     """A distributed dense system (H + s I) x = b: assembled once, factorised once, solved many times.
 
@@ -77,8 +91,10 @@ class DenseSystem:
         return np.concatenate(self.comm.allgather(self.block @ y))
 
     def factor(self):
-        """Set up KSP (default: LU) and factorise; later solves are back-substitutions only.
-        Sets lu_seconds (the whole factorisation) and convert_seconds (its layout change alone)."""
+        """Set up KSP (default: LU, in place) and factorise; later solves are back-substitutions only.
+        Peak memory: the numpy rows, the PETSc matrix and (several ranks) its ScaLAPACK copy during
+        the conversion; the dense original is freed before the LU. Sets lu_seconds (the whole
+        factorisation) and convert_seconds (its layout change alone)."""
         t_start = time.perf_counter()
         opts = PETSc.Options()
         size = self.comm.size
@@ -97,17 +113,18 @@ class DenseSystem:
         ksp.setType("preonly")
         pc = ksp.getPC()
         pc.setType("lu")
-        if mat_type == "scalapack":
-            pc.setFactorSolverType("scalapack")
-        elif mat_type == "aij":
-            pc.setFactorSolverType("mumps")
-        else:
-            pc.setFactorSolverType("petsc")
+        solver = {"scalapack": "scalapack", "aij": "mumps"}.get(mat_type, "petsc")
+        pc.setFactorSolverType(solver)
         ksp.setFromOptions()
-        ksp.setUp()
-        if A is not self.A:  # the factorisation lives in the converted copy: free the dense original
+        # in place where the matrix type factorises itself: ScaLAPACK, or LAPACK on one rank (MUMPS
+        # keeps its own factors; MPIDense has no LU of its own and should say so, not fail otherwise)
+        own_lu = mat_type == "scalapack" or (mat_type == "dense" and size == 1)
+        if own_lu and ksp.getType() == "preonly" and pc.getType() == "lu" and pc.getFactorSolverType() == solver:
+            _factor_in_place(pc)
+        if A is not self.A:  # the factorisation lives in the converted copy: free the dense original first
             self.A.destroy()
             self.A = None
+        ksp.setUp()
         self.factored = A
         self.ksp = ksp
         self.lu_seconds = time.perf_counter() - t_start

@@ -335,6 +335,17 @@ def test_memory_estimate_matches_measured_peaks():
         assert measured <= est <= 1.25 * measured, (n_front, est)
 
 
+def test_memory_estimate_covers_a_contact_run():
+    """cases/penny_friction.yaml (n_front 128, 16 harmonics, complex), measured peak RSS per rank:
+    0.334 GB on 1 rank, 0.288 GB on 2 (LU in place); covered, overstated by at most 30 %."""
+    import yaml
+    from bie_mpi import case as casemod, memory, mesh as meshmod
+    case = casemod.validate(yaml.safe_load((REPO_ROOT / "cases" / "penny_friction.yaml").read_text()))
+    for ranks, measured in ((1, 0.334e9), (2, 0.288e9)):
+        est = memory.estimate(case, meshmod.build(case), ranks=ranks)["per_rank"]
+        assert measured <= est <= 1.3 * measured, (ranks, est)
+
+
 def test_memory_contact_harmonics_and_refusal_text():
     from bie_mpi import memory, mesh as meshmod
     case = _case(n_front=64)
