@@ -20,8 +20,8 @@ contact.min_ppw, as HarmonicSet decides; the rest take the impedance closure and
 to G = min(ranks, resolved) groups round-robin. At k2a = 0 every harmonic shares one rows block.
 Measured (complex build, 2 ranks, no contact): n_front 256 → 0.43–0.46 GB peak RSS per rank
 (estimate 0.51 GB); n_front 384 → 1.70 GB (estimate 1.75 GB); one rank, n_front 256: 0.47 GB
-(estimate 0.57 GB; 0.59 GB measured before the LU was in place). With contact add CONTACT_BASE. The `-bie_mat_type aij` (MUMPS) route stores
-the dense matrix sparse and needs more than this estimate.
+(estimate 0.57 GB; 0.59 GB measured before the LU was in place). With contact add CONTACT_BASE.
+The `-bie_mat_type aij` (MUMPS) route stores the dense matrix sparse and needs more than this estimate.
 
 The node total is the per-rank peak times the ranks sharing rank 0's node (MPI COMM_TYPE_SHARED),
 compared with MemAvailable from /proc/meminfo.
