@@ -110,9 +110,10 @@ def tasks(spec):
     return [(i, dict(zip(keys, combo))) for i, combo in enumerate(itertools.product(*grids))]
 
 
-def task_case(base, params, friction, shared=False):
-    """The resolved case of one task at one friction value (None = no contact); shared: the
-    no-contact curve rides on a friction task's factorisations (`auto` resolved as with contact)."""
+def task_case(base, params, friction, frictions=()):
+    """The resolved case of one task at one friction value (None = no contact) of the spec's
+    `frictions`: with friction values among them the no-contact curve rides on the friction runs'
+    factorisations, so its `auto` keys resolve as with contact."""
     raw = copy.deepcopy(base)
     for key, value in params.items():
         casemod.apply_override(raw, f"{key}={yaml.safe_dump(value, default_flow_style=True).splitlines()[0]}")
@@ -123,7 +124,7 @@ def task_case(base, params, friction, shared=False):
         contact.setdefault("normal_pressure", 1.0)
         contact["friction"] = friction
         raw["contact"] = contact
-    return casemod.validate(raw, as_contact=shared)
+    return casemod.validate(raw, as_contact=friction is None and any(f is not None for f in frictions))
 
 
 def task_path(spec, folder, task_id):
@@ -183,7 +184,7 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
     groups = {}
     for f in frictions:
         t1 = time.perf_counter()
-        case_f = task_case(base, params, f, shared=first is not None)
+        case_f = task_case(base, params, f, frictions)
         if two_meshes:
             res = _no_contact(st, comm)[0]
         elif f is None:
@@ -320,7 +321,7 @@ def _check_spec(path):
         checked = set()
         for _, params in todo:
             for f in spec[FRICTION_KEY]:
-                case = task_case(base, params, f, shared=any(x is not None for x in spec[FRICTION_KEY]))
+                case = task_case(base, params, f, spec[FRICTION_KEY])
                 geometry = (case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()))
                 if geometry not in checked:
                     meshmod.build(case)

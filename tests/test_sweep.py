@@ -294,9 +294,9 @@ def test_no_contact_curve_on_friction_factorisations_resolves_auto_as_contact():
     what was solved and merge finds one solver setting; a no-contact-only sweep gets the two meshes."""
     from bie_mpi import case as casemod, sweep
     base = yaml.safe_load(PENNY.read_text())
-    shared = sweep.task_case(base, {}, None, shared=True)
-    alone = sweep.task_case(base, {}, None)
-    with_friction = sweep.task_case(base, {}, 0.3)
+    shared = sweep.task_case(base, {}, None, [None, 0.3])
+    alone = sweep.task_case(base, {}, None, [None])
+    with_friction = sweep.task_case(base, {}, 0.3, [None, 0.3])
     assert (shared["mesh"]["richardson_n_front"], shared["solver"]["sif_rows"]) == (0, 4)
     assert (alone["mesh"]["richardson_n_front"], alone["solver"]["sif_rows"]) == (176, 2)
     core = [sweep.settings_signature(casemod.dump(c), core=True) for c in (shared, with_friction)]
