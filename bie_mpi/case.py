@@ -12,13 +12,16 @@ import shlex
 
 import yaml
 
+from . import mesh as meshmod
+
 REQUIRED = object()
 AUTO = "auto"
 
 # mesh.richardson_n_front: auto turns the two-mesh extrapolation on without contact from this
 # n_front up, with the coarse mesh at AUTO_COARSE of it (176 for 256: |SIF error| <= 0.24 % for
 # 0 <= k2a <= 6, a/b = 1 and 2, docs/performance.md section 2). Coarser pairs are not asymptotic
-# enough to extrapolate (and with friction no pair is: benchmarks/contact_mesh.py).
+# enough to extrapolate (and with friction no pair is: benchmarks/contact_mesh.py); nor is a coarse
+# mesh too coarse for the band (mesh.min_n_front): then auto is one mesh.
 AUTO_MIN_N_FRONT = 256
 AUTO_COARSE = 11 / 16
 
@@ -105,11 +108,16 @@ def auto_coarse(n_front):
 
 
 def _resolve_auto(case, as_contact):
-    """Replace `auto`: two meshes (coarse auto_coarse) without contact, the tip fit on 2 rows with
-    two meshes and on 4 with one (each the most accurate in docs/figures/speed_accuracy.png)."""
+    """Replace `auto`: two meshes (coarse auto_coarse) without contact when the coarse mesh admits the
+    band (mesh.min_n_front; else one mesh), the tip fit on 2 rows with two meshes and on 4 with one
+    (each the most accurate in docs/figures/speed_accuracy.png)."""
     mesh, solver = case["mesh"], case["solver"]
     if mesh["richardson_n_front"] == AUTO:
-        mesh["richardson_n_front"] = 0 if as_contact else auto_coarse(mesh["n_front"])
+        coarse = 0 if as_contact else auto_coarse(mesh["n_front"])
+        aspect = case["crack"]["b"] / case["crack"]["a"]
+        if coarse and coarse < meshmod.min_n_front(aspect, mesh["band_rings"], mesh["front_ratio"]):
+            coarse = 0
+        mesh["richardson_n_front"] = coarse
     if solver["sif_rows"] == AUTO:
         solver["sif_rows"] = 2 if mesh["richardson_n_front"] else min(4, mesh["band_rings"])
 

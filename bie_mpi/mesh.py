@@ -116,6 +116,13 @@ def _ring_polygons(outer, inner, division):
     return polys
 
 
+def min_n_front(aspect, band_rings, front_ratio):
+    """The smallest n_front (a multiple of 4) whose band of band_rings rings, each front_ratio × the
+    mean front piece wide, stays within BAND_CURVATURE_FRACTION b²/a of the front."""
+    limit = BAND_CURVATURE_FRACTION * aspect ** 2
+    return int(np.ceil(perimeter(aspect) * front_ratio * band_rings / limit / 4.0)) * 4
+
+
 def build_quarter(aspect, n_front, band_rings, front_ratio, grading=0.0):
     """The quadrant mesh (x1 > 0, x2 > 0) of the crack with b/a = aspect; front pieces graded by
     curvature with exponent `grading` (front_arclength_params), band ring width front_ratio × the
@@ -128,7 +135,7 @@ def build_quarter(aspect, n_front, band_rings, front_ratio, grading=0.0):
     depth = band_rings * w
     limit = BAND_CURVATURE_FRACTION * aspect ** 2
     if depth > limit:
-        need = int(np.ceil(perimeter(aspect) * front_ratio * band_rings / limit / 4.0)) * 4
+        need = min_n_front(aspect, band_rings, front_ratio)
         raise MeshError(
             f"mesh.band_rings = {band_rings}: the band ({depth:.3g} a deep) must stay within "
             f"{BAND_CURVATURE_FRACTION} b²/a = {limit:.3g} a; use mesh.n_front >= {need} or fewer band rings")

@@ -64,6 +64,20 @@ def test_auto_resolution(n_front, contact, coarse, rows):
     assert (case["mesh"]["richardson_n_front"], case["solver"]["sif_rows"]) == (coarse, rows)
 
 
+def test_auto_one_mesh_where_the_coarse_mesh_cannot_hold_the_band():
+    """a/b = 2.5 at n_front 256: 176 is below mesh.min_n_front (256), so auto keeps one mesh, and the
+    mesh builds (the two-mesh default would stop at the coarse mesh's band check)."""
+    from bie_mpi import mesh as meshmod
+    raw = minimal()
+    raw["crack"] = {"a": 1.0, "b": 0.4}
+    assert meshmod.min_n_front(0.4, 4, 1.0) == 256
+    case = validate(raw)
+    assert (case["mesh"]["richardson_n_front"], case["solver"]["sif_rows"]) == (0, 4)
+    assert meshmod.build(case).n > 0
+    raw["crack"] = {"a": 1.0, "b": 0.5}                     # a/b = 2: 176 is exactly the smallest
+    assert meshmod.min_n_front(0.5, 4, 1.0) == 176 and validate(raw)["mesh"]["richardson_n_front"] == 176
+
+
 def test_auto_as_contact_and_explicit_values_win():
     raw = minimal()
     case = validate(raw, as_contact=True)       # a sweep's no-contact curve on friction factorisations
