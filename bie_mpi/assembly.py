@@ -1,11 +1,11 @@
 """PETSc matrices and solvers from numpy blocks; knows PETSc, not physics.
 
-Rows are split over the ranks by whole elements. A complex PETSc build takes the complex blocks
+Rows are split over the ranks by whole elements (DenseSystem). A complex PETSc build takes the complex blocks
 as they are; a real build takes the real 2×2 embedding of seed App. A, x + iy ↦ (x, y) per unknown,
 a + ib ↦ [[a, −b], [b, a]]; a real block (static problem) needs no embedding in either build.
 
-The default direct solver: LAPACK LU on one rank; on several, the MPIDense matrix converted to
-MATSCALAPACK and factorised by ScaLAPACK (MPIDense has no parallel LU of its own in PETSc 3.18).
+The default direct solver: LAPACK LU on one rank; on several, ScaLAPACK on a MATSCALAPACK matrix
+assembled in its own block-cyclic row layout (MPIDense has no parallel LU of its own in PETSc 3.18).
 `-bie_mat_type dense|scalapack|aij` and any -ksp_*/-pc_* options override this (e.g. `-bie_mat_type
 aij -pc_factor_mat_solver_type mumps`, or `-ksp_type gmres -pc_type bjacobi`).
 """
@@ -55,70 +55,120 @@ def _factor_in_place(pc):
         opts.delValue("pc_factor_in_place")
 
 
+def _element_runs(elements):
+    """Split sorted element indices into runs of consecutive ones: [(lo, hi), ...]."""
+    if len(elements) == 0:
+        return []
+    breaks = np.nonzero(np.diff(elements) != 1)[0] + 1
+    return [(int(r[0]), int(r[-1]) + 1) for r in np.split(elements, breaks)]
+
+
+def _scalapack_matrix(comm, n):
+    """An n × n MATSCALAPACK on a (ranks × 1) process grid, and the PETSc rows this rank holds: whole
+    rows in blocks of 64 dealt round the ranks (block-cyclic), the layout ScaLAPACK's LU works in, so
+    the rows are assembled where they are factorised (no redistribution before the LU)."""
+    opts = PETSc.Options()
+    if opts.hasName("mat_scalapack_grid_height") and opts.getInt("mat_scalapack_grid_height") != comm.size:
+        raise ValueError(f"-mat_scalapack_grid_height: bie_mpi deals whole rows to the ranks, so it must be "
+                         f"the number of ranks ({comm.size})")
+    opts.setValue("mat_scalapack_grid_height", comm.size)
+    try:
+        A = PETSc.Mat().create(comm=comm)
+        A.setSizes(((PETSc.DECIDE, n), (PETSc.DECIDE, n)))
+        A.setType("scalapack")
+        A.setUp()
+    finally:
+        opts.delValue("mat_scalapack_grid_height")
+    rows, cols = A.getOwnershipIS()
+    if cols.getSize() != n:   # a grid made earlier on this communicator with another shape
+        raise RuntimeError("MATSCALAPACK grid is not (ranks × 1) on this communicator")
+    return A, rows.getIndices().copy()
+
+
 class DenseSystem:
     """A distributed dense system (H + s I) x = b: assembled once, factorised once, solved many times.
 
     The rows of H this rank owns are kept (numpy) for products H y; PETSc holds H + s I for LU.
+    Which rows a rank owns is the solver's layout: with ScaLAPACK (the default on several ranks) the
+    block-cyclic rows of its process grid, assembled straight into the MATSCALAPACK matrix (no
+    conversion before the LU); otherwise one contiguous block of whole elements (element_range).
     """
 
-    def __init__(self, comm, n_el, dof_el, fill, real_problem, shift=0.0):
+    def __init__(self, comm, n_el, dof_el, fill, real_problem, shift=0.0, rows_from=None):
         """fill(lo, hi) returns the complex rows of elements lo..hi−1 (dof_el per element);
-        real_problem: those rows are real (static), so a real PETSc build needs no embedding."""
+        real_problem: those rows are real (static), so a real PETSc build needs no embedding;
+        rows_from: a DenseSystem of the same H on the same ranks whose numpy rows this one shares."""
         self.comm = comm
         self.embed = (not COMPLEX) and not (real_problem and np.imag(shift) == 0)
-        self.lo, self.hi = element_range(n_el, comm)
-        self.block = fill(self.lo, self.hi)
-        scale = 2 if self.embed else 1
-        nloc = (self.hi - self.lo) * dof_el * scale
-        self.n = n_el * dof_el * scale
+        per = dof_el * (2 if self.embed else 1)      # PETSc rows per element
+        self.n = n_el * per
+        size = comm.size
+        self.mat_type = PETSc.Options().getString("bie_mat_type", "scalapack" if size > 1 else "dense")
+        if self.mat_type not in ("dense", "scalapack", "aij"):
+            raise ValueError(f"-bie_mat_type {self.mat_type}: must be dense, scalapack or aij")
+        if self.mat_type == "scalapack":
+            A, petsc_rows = _scalapack_matrix(comm, self.n)
+            elements = np.unique(petsc_rows // per)
+            if not np.array_equal(petsc_rows, (elements[:, None] * per + np.arange(per)).ravel()):
+                raise ValueError(f"-mat_scalapack_block_sizes: the row block must hold whole elements "
+                                 f"(a multiple of {per} rows)")
+        else:
+            lo, hi = element_range(n_el, comm)
+            elements = np.arange(lo, hi)
+        # complex rows of H held here (global unknown indices), and those rows
+        self.rows = (elements[:, None] * dof_el + np.arange(dof_el)).ravel()
+        self.all_rows = comm.allgather(self.rows)
+        if rows_from is not None and np.array_equal(rows_from.rows, self.rows):
+            self.block = rows_from.block
+        else:
+            runs = _element_runs(elements)
+            self.block = fill(*runs[0]) if len(runs) == 1 else (
+                np.concatenate([fill(lo, hi) for lo, hi in runs]) if runs else np.zeros((0, n_el * dof_el), complex))
         shifted = self.block.copy() if shift else self.block
         if shift:
-            rows = np.arange(self.block.shape[0])
-            shifted[rows, self.lo * dof_el + rows] += shift
+            shifted[np.arange(len(self.rows)), self.rows] += shift
         if self.embed:
             shifted = embed_real(shifted)
         elif not COMPLEX:
             shifted = shifted.real
-        A = PETSc.Mat().createDense(((nloc, self.n), (nloc, self.n)), comm=comm)
-        A.setUp()
-        A.getDenseArray()[:, :] = shifted
+        if self.mat_type == "scalapack":
+            A.setValues(petsc_rows, np.arange(self.n, dtype=PETSc.IntType),
+                        np.ascontiguousarray(shifted, dtype=PETSc.ScalarType))
+        else:
+            nloc = len(elements) * per
+            A = PETSc.Mat().createDense(((nloc, self.n), (nloc, self.n)), comm=comm)
+            A.setUp()
+            A.getDenseArray()[:, :] = shifted
         A.assemble()
         self.A = A
         self.ksp = None
 
     def multiply(self, y):
         """H y (unshifted) for a complex y given in full on every rank; full result on every rank."""
-        return np.concatenate(self.comm.allgather(self.block @ y))
+        out = np.empty(self.block.shape[1], dtype=complex)
+        for rows, part in zip(self.all_rows, self.comm.allgather(self.block @ y)):
+            out[rows] = part
+        return out
 
     def factor(self):
         """Set up KSP (default: LU, in place) and factorise; later solves are back-substitutions only.
-        Peak memory: the numpy rows, the PETSc matrix and (several ranks) its ScaLAPACK copy during
-        the conversion; the dense original is freed before the LU. Sets lu_seconds (the whole
-        factorisation) and convert_seconds (its layout change alone)."""
+        With -bie_mat_type aij the dense matrix is first converted and the original freed before the
+        LU. Sets lu_seconds (the whole factorisation, a conversion included)."""
         t_start = time.perf_counter()
-        opts = PETSc.Options()
-        size = self.comm.size
-        mat_type = opts.getString("bie_mat_type", "scalapack" if size > 1 else "dense")
         A = self.A
-        t0 = time.perf_counter()
-        if mat_type == "scalapack":
-            A = self.A.convert("scalapack", PETSc.Mat())
-        elif mat_type == "aij":
+        if self.mat_type == "aij":
             A = self.A.convert("aij", PETSc.Mat())
-        elif mat_type != "dense":
-            raise ValueError(f"-bie_mat_type {mat_type}: must be dense, scalapack or aij")
-        self.convert_seconds = time.perf_counter() - t0  # row blocks → 2-D block-cyclic layout (ScaLAPACK)
         ksp = PETSc.KSP().create(comm=self.comm)
         ksp.setOperators(A)
         ksp.setType("preonly")
         pc = ksp.getPC()
         pc.setType("lu")
-        solver = {"scalapack": "scalapack", "aij": "mumps"}.get(mat_type, "petsc")
+        solver = {"scalapack": "scalapack", "aij": "mumps"}.get(self.mat_type, "petsc")
         pc.setFactorSolverType(solver)
         ksp.setFromOptions()
         # in place where the matrix type factorises itself: ScaLAPACK, or LAPACK on one rank (MUMPS
         # keeps its own factors; MPIDense has no LU of its own and should say so, not fail otherwise)
-        own_lu = mat_type == "scalapack" or (mat_type == "dense" and size == 1)
+        own_lu = self.mat_type == "scalapack" or (self.mat_type == "dense" and self.comm.size == 1)
         if own_lu and ksp.getType() == "preonly" and pc.getType() == "lu" and pc.getFactorSolverType() == solver:
             _factor_in_place(pc)
         if A is not self.A:  # the factorisation lives in the converted copy: free the dense original first

@@ -9,9 +9,8 @@ own) that measures, in this order:
   1. the ceiling: dense complex matrix multiply (zgemm, n = GEMM_N, all ranks at once, one BLAS
      thread each), 8n³ flops per product; the job's rate is the sum over its ranks;
   2. the no-contact case (the default case at that size, one harmonic, LU over all R ranks):
-     assembly, LU (8/3 n³ flops for n complex unknowns; on several ranks it includes the MatConvert
-     of the row blocks to ScaLAPACK's 2-D block-cyclic layout, also reported alone: getrf_gflops
-     is the rate without it), condition estimate, solve, HDF5 output;
+     assembly (on several ranks straight into ScaLAPACK's block-cyclic rows), LU (8/3 n³ flops for
+     n complex unknowns), condition estimate, solve, HDF5 output;
   3. the contact case with `--harmonics` odd harmonics: per harmonic assembly and LU (each on its
      group of ranks, harmonics.HarmonicSet), the projection loop (iterations, time per iteration),
      one bare back-substitution pass `HarmonicSet.apply` (what an iteration must cost), output.
@@ -84,8 +83,8 @@ def _no_contact(case, comm, path):
     total = time.perf_counter() - t0
     t = comm.bcast(groups["timing"][1] if comm.rank == 0 else None, root=0)
     out_s = _timed_write(path, case, comm, groups)
-    return {"assembly_s": t["assembly"], "lu_s": t["lu"], "factor_s": t["factorisation"], "layout_s": t["layout"],
-            "lu_gflops": t["lu_gflops"], "getrf_gflops": t["lu_gflops"] * t["lu"] / (t["lu"] - t["layout"]),
+    return {"assembly_s": t["assembly"], "lu_s": t["lu"], "factor_s": t["factorisation"],
+            "lu_gflops": t["lu_gflops"],
             "solve_s": t["solve"], "output_s": out_s, "total_s": total + out_s}
 
 
@@ -206,9 +205,8 @@ def summarise(runs, args):
                                 for k in ("assembly", "lu", "total")},
                              "memory_ratio": full["peak_rss_total_gb"] / q["peak_rss_total_gb"]})
     nc = head["no_contact"]
-    return {"gemm_gflops": head["gemm"]["gflops"], "lu_gflops": nc["lu_gflops"], "getrf_gflops": nc["getrf_gflops"],
+    return {"gemm_gflops": head["gemm"]["gflops"], "lu_gflops": nc["lu_gflops"],
             "lu_fraction_of_gemm": nc["lu_gflops"] / head["gemm"]["gflops"],
-            "getrf_fraction_of_gemm": nc["getrf_gflops"] / head["gemm"]["gflops"],
             "assembly_s": nc["assembly_s"], "factor_s": nc["lu_s"], "iteration_s": head["contact"]["iteration_s"],
             "total_s": nc["total_s"], "n_unknowns": head["n_unknowns"], "ranks": head["ranks"],
             "n_front": head["n_front"], "headline": "no-contact case at this n_front on `ranks`; "
@@ -218,15 +216,14 @@ def summarise(runs, args):
 
 def report(res):
     """The tables the driver prints."""
-    lines = ["ranks n_front unknowns | gemm GF/s | no contact: assembly  LU (GF/s, % of gemm; without layout)  solve  output"
+    lines = ["ranks n_front unknowns | gemm GF/s | no contact: assembly  LU (GF/s, % of gemm)  solve  output"
              " | contact: per-harmonic LU GF/s  it  s/iteration  apply  | peak GB/rank"]
     for r in sorted(res["runs"], key=lambda r: (r["symmetry"], r["ranks"], r["n_front"])):
         nc, c = r["no_contact"], r["contact"]
         per = "/".join(f"{h['lu_gflops']:.0f}" for h in c["harmonics"])
         lines.append(f"{r['ranks']:5d} {r['n_front']:7d} {r['n_unknowns']:8d}{'' if r['symmetry'] == 'quarter' else ' full'}"
                      f" | {r['gemm']['gflops']:9.1f} | {nc['assembly_s']:8.2f} {nc['lu_s']:8.3f} "
-                     f"({nc['lu_gflops']:5.1f}, {100 * nc['lu_gflops'] / r['gemm']['gflops']:3.0f} %; "
-                     f"{100 * nc['getrf_gflops'] / r['gemm']['gflops']:3.0f} %) "
+                     f"({nc['lu_gflops']:5.1f}, {100 * nc['lu_gflops'] / r['gemm']['gflops']:3.0f} %) "
                      f"{nc['solve_s']:7.3f} {nc['output_s']:6.3f} | {per:>12s} {c['iterations']:4d} "
                      f"{c['iteration_s']:9.4f} {c['apply_s']:7.4f} | {r['peak_rss_gb']:5.2f}")
     for ranks, f in res["fits"].items():
@@ -237,8 +234,7 @@ def report(res):
                      f" total ×{s['total_ratio']:.1f}, memory ×{s['memory_ratio']:.2f}")
     lines.append(f"headline ({res['ranks']} ranks, n_front {res['n_front']}, {res['n_unknowns']} unknowns): "
                  f"gemm {res['gemm_gflops']:.1f} GF/s, LU {res['lu_gflops']:.1f} GF/s "
-                 f"({100 * res['lu_fraction_of_gemm']:.0f} %; {100 * res['getrf_fraction_of_gemm']:.0f} % without the "
-                 f"layout change), assembly {res['assembly_s']:.2f} s, "
+                 f"({100 * res['lu_fraction_of_gemm']:.0f} %), assembly {res['assembly_s']:.2f} s, "
                  f"LU {res['factor_s']:.2f} s, iteration {res['iteration_s'] * 1e3:.1f} ms, total {res['total_s']:.2f} s")
     return "\n".join(lines)
 

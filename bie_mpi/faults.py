@@ -139,11 +139,11 @@ def cond1_dense(a):
     return np.inf if rcond == 0 else 1.0 / rcond
 
 
-def cond1_rows(block, lo_col, shift, solve, comm, probes=3, seed=0):
+def cond1_rows(block, rows, shift, solve, comm, probes=3, seed=0):
     """Lower-bound estimate of cond1(S), S = H + shift·I, distributed by rows, after S is factorised.
 
-    block: this rank's rows of H (m, n), whose first row is global row `lo_col` (DenseSystem.block,
-    lo_col = lo·dof); solve(rhs) → S⁻¹ rhs for a full vector on every rank (DenseSystem.solve, collective).
+    block: this rank's rows of H (m, n), global row indices `rows` (m,) (DenseSystem.block and .rows;
+    every row on exactly one rank); solve(rhs) → S⁻¹ rhs for a full vector on every rank (DenseSystem.solve, collective).
     ‖S‖₁ exactly (column sums, allreduce); ‖S⁻¹‖₁ ≥ max over probes of ‖S⁻¹b‖₁/‖b‖₁ (LINPACK-style
     probes: random ±1 vectors and the column of the largest column sum), so the result never
     overstates the condition; a singular S shows as inf or a huge value. Two smooth probes (every
@@ -156,8 +156,8 @@ def cond1_rows(block, lo_col, shift, solve, comm, probes=3, seed=0):
     m, n = block.shape
     colsum = np.abs(block).sum(axis=0)
     if shift:
-        rows = np.arange(m)
-        colsum[lo_col + rows] += np.abs(block[rows, lo_col + rows] + shift) - np.abs(block[rows, lo_col + rows])
+        diag = block[np.arange(m), rows]
+        colsum[rows] += np.abs(diag + shift) - np.abs(diag)
     colsum = comm.allreduce(colsum, op=MPI.SUM)
     s_norm = float(colsum.max())
     rng = np.random.default_rng(seed)

@@ -28,7 +28,7 @@ def factor_checked(system, order, shift, comm):
         system.factor()
     except Exception as exc:
         raise RuntimeError(f"harmonic k = {order}: LU failed: {faults.one_line(exc)}") from None
-    cond = faults.cond1_rows(system.block, system.lo * 2, shift, system.solve, comm)
+    cond = faults.cond1_rows(system.block, system.rows, shift, system.solve, comm)
     msg = faults.conditioning_message(order, cond)
     if msg and comm.rank == 0:
         print(f"bie_mpi: {msg}", file=sys.stderr, flush=True)
@@ -101,7 +101,8 @@ class HarmonicSet:
             if free and j == 0 and shifts[0] == 0:
                 self.free_system = sys_
             elif free and j == 0:
-                self.free_system = DenseSystem(self.group, n_el, 2, cache[op.k2a], real_problem=(op.k2a == 0))
+                self.free_system = DenseSystem(self.group, n_el, 2, cache[op.k2a], real_problem=(op.k2a == 0),
+                                               rows_from=sys_)
                 factor_checked(self.free_system, 1, 0.0, self.group)
             if log and self.group.rank == 0:
                 log(f"harmonic k = {self.orders[j]}: assembled and factorised on group {self.color} "

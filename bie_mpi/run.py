@@ -150,7 +150,7 @@ def _free_solve(st, comm):
     system.destroy()
     return du, {"assembly": t1 - t0, "factorisation": t2 - t1, "lu": system.lu_seconds,
                 "lu_gflops": assembly.lu_flops(system.n) / system.lu_seconds / 1e9,
-                "layout": system.convert_seconds, "solve": t3 - t2}
+                "solve": t3 - t2}
 
 
 def _no_contact(st, comm):

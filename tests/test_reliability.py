@@ -389,9 +389,13 @@ def test_cond1_rows_serial():
     h = rng.normal(size=(30, 30)) + 1j * rng.normal(size=(30, 30))
     shift = 0.5 + 2j
     s = h + shift * np.eye(30)
-    est = faults.cond1_rows(h, 0, shift, lambda b: np.linalg.solve(s, b), MPI.COMM_SELF)
+    solve = lambda b: np.linalg.solve(s, b)  # noqa: E731
+    est = faults.cond1_rows(h, np.arange(30), shift, solve, MPI.COMM_SELF)
     exact = np.linalg.cond(s, 1)
     assert exact / 10 <= est <= exact * (1 + 1e-12)
+    # rows held out of order (ScaLAPACK's block-cyclic rows): the same estimate
+    perm = rng.permutation(30)
+    assert faults.cond1_rows(h[perm], perm, shift, solve, MPI.COMM_SELF) == pytest.approx(est, rel=1e-12)
 
 
 def test_output_write_leaves_nothing_on_interrupt(tmp_path, monkeypatch):
