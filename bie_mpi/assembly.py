@@ -63,6 +63,20 @@ def _element_runs(elements):
     return [(int(r[0]), int(r[-1]) + 1) for r in np.split(elements, breaks)]
 
 
+def _rows_of(fill, elements, dof_el, n):
+    """The complex rows (dof_el · len(elements), n) of the sorted elements, fill(lo, hi) per run of
+    consecutive ones written into one array (a single run: fill's own array, no copy)."""
+    runs = _element_runs(elements)
+    if len(runs) == 1:
+        return fill(*runs[0])
+    out = np.empty((dof_el * len(elements), n), dtype=complex)
+    start = 0
+    for lo, hi in runs:
+        out[start:start + dof_el * (hi - lo)] = fill(lo, hi)
+        start += dof_el * (hi - lo)
+    return out
+
+
 def _scalapack_matrix(comm, n):
     """An n × n MATSCALAPACK on a (ranks × 1) process grid, and the PETSc rows this rank holds: whole
     rows in blocks of 64 dealt round the ranks (block-cyclic), the layout ScaLAPACK's LU works in, so
@@ -121,9 +135,7 @@ class DenseSystem:
         if rows_from is not None and np.array_equal(rows_from.rows, self.rows):
             self.block = rows_from.block
         else:
-            runs = _element_runs(elements)
-            self.block = fill(*runs[0]) if len(runs) == 1 else (
-                np.concatenate([fill(lo, hi) for lo, hi in runs]) if runs else np.zeros((0, n_el * dof_el), complex))
+            self.block = _rows_of(fill, elements, dof_el, n_el * dof_el)
         shifted = self.block.copy() if shift else self.block
         if shift:
             shifted[np.arange(len(self.rows)), self.rows] += shift

@@ -84,13 +84,13 @@ class HarmonicSet:
         self.timing = {"assembly": 0.0, "factorisation": 0.0}
         self.per_harmonic = {}  # order → {"assembly", "lu", "unknowns"} on this group (bench.py)
         self.condition = {}
-        cache = {}
+        last = None  # (k2a, system): only k2a = 0 repeats an operator, and its harmonics share the rows
         for j in self.mine:
             op = ops[j]
-            if op.k2a not in cache:
-                cache = {op.k2a: _rows_cache(op)}  # keep one block: only k2a = 0 repeats it
             t0 = time.perf_counter()
-            sys_ = DenseSystem(self.group, n_el, 2, cache[op.k2a], real_problem=(op.k2a == 0), shift=complex(shifts[j]))
+            sys_ = DenseSystem(self.group, n_el, 2, op.block, real_problem=(op.k2a == 0), shift=complex(shifts[j]),
+                               rows_from=last[1] if last and last[0] == op.k2a else None)
+            last = (op.k2a, sys_)
             t1 = time.perf_counter()
             self.condition[self.orders[j]] = factor_checked(sys_, self.orders[j], complex(shifts[j]), self.group)
             self.timing["assembly"] += t1 - t0
@@ -101,7 +101,7 @@ class HarmonicSet:
             if free and j == 0 and shifts[0] == 0:
                 self.free_system = sys_
             elif free and j == 0:
-                self.free_system = DenseSystem(self.group, n_el, 2, cache[op.k2a], real_problem=(op.k2a == 0),
+                self.free_system = DenseSystem(self.group, n_el, 2, op.block, real_problem=(op.k2a == 0),
                                                rows_from=sys_)
                 factor_checked(self.free_system, 1, 0.0, self.group)
             if log and self.group.rank == 0:
@@ -145,14 +145,3 @@ class HarmonicSet:
         for s in {id(s): s for s in list(self.systems.values()) + [self.free_system] if s is not None}.values():
             s.destroy()
         self.group.Free()
-
-
-def _rows_cache(op):
-    """fill(lo, hi) for DenseSystem that computes the operator rows once and returns them again."""
-    store = {}
-
-    def fill(lo, hi):
-        if (lo, hi) not in store:
-            store[(lo, hi)] = op.block(lo, hi)
-        return store[(lo, hi)]
-    return fill

@@ -8,19 +8,19 @@ group, one *unit* = 16 B × (2N)² / p (this rank's rows as complex numbers):
 - the PETSc matrix handed to KSP, factorised in place (assembly._factor_in_place): c units,
   c = 1 in a complex build, 2 in a real build that embeds a complex problem (x + iy ↦ (x, y):
   4 real entries of 8 B per complex entry), 1/2 for a real (static) problem in a real build;
-- while converting on several ranks the MPIDense original and the redistribution's buffers live
-  next to the MATSCALAPACK copy (+ 2c units, freed before the LU); assembly temporaries (kernel
-  values, the shifted copy) ≈ 1 unit;
+- assembly temporaries (kernel values, the shifted copy) ≈ 1 unit; on several ranks the rows go
+  straight into the MATSCALAPACK matrix (no MPIDense copy, no conversion), and the LU's ScaLAPACK
+  working memory with the condition estimate's |H| add ≈ ¾ unit (SCALAPACK_WORK, measured);
 - with contact and several dynamic harmonics on the group, the static rows they share (real,
   operator.Operator static_cache): ½ unit until the last harmonic is assembled.
 
-Peak per rank = BASE + unit × (K_g (1 + c) + 2c [p > 1] + 1 [+ ½]), K_g = harmonics on the rank's group:
+Peak per rank = BASE + unit × (K_g (1 + c) + 1 + ¾ [p > 1] [+ ½]), K_g = harmonics on the rank's group:
 1 without contact; with contact the resolved odd harmonics (elements per shear wavelength ≥
 contact.min_ppw, as HarmonicSet decides; the rest take the impedance closure and cost nothing) dealt
 to G = min(ranks, resolved) groups round-robin. At k2a = 0 every harmonic shares one rows block.
-Measured (complex build, 2 ranks, no contact): n_front 256 → 0.43–0.46 GB peak RSS per rank
-(estimate 0.51 GB); n_front 384 → 1.70 GB (estimate 1.75 GB); one rank, n_front 256: 0.47 GB
-(estimate 0.57 GB; 0.59 GB measured before the LU was in place). With contact add CONTACT_BASE.
+Measured (complex build, 2 ranks, no contact): n_front 256 → 0.36 GB peak RSS per rank
+(estimate 0.43 GB); n_front 384 → 1.26 GB (estimate 1.36 GB); one rank, n_front 256: 0.47 GB
+(estimate 0.57 GB). Before the rows went straight into ScaLAPACK's layout: 0.43 / 1.70 GB. With contact add CONTACT_BASE.
 The `-bie_mat_type aij` (MUMPS) route stores the dense matrix sparse and needs more than this estimate.
 
 The node total is the per-rank peak times the ranks sharing rank 0's node (MPI COMM_TYPE_SHARED),
@@ -32,6 +32,9 @@ import numpy as np
 
 # The static rows shared by the harmonics of a contact run while they are assembled (real: ½ unit).
 STATIC_SHARE = 0.5
+# Several ranks: ScaLAPACK's working memory during the LU and the condition estimate's |H| [units];
+# measured peaks (2 ranks, n_front 256 / 384) lie 0.6 / 1.4 units above the matrices and temporaries.
+SCALAPACK_WORK = 0.75
 # Interpreter, numpy, MPI, PETSc, mesh and operator tables per rank [B] (measured ~0.15 GB; rounded up).
 BASE = 0.2e9
 # With contact, the friction loop's state, the impedance closure and their temporaries on top of BASE
@@ -91,7 +94,7 @@ def estimate(case, mesh, ranks, complex_build=True):
         unit = 16.0 * unknowns ** 2 / p
         blocks = min(k_g, 1) if real_problem else k_g
         static = STATIC_SHARE if (contact and k_g > 1 and not real_problem) else 0.0
-        units = (blocks + k_g * c + (2 * c if p > 1 else 0.0) + 1.0 + static) if k_g else 0.0
+        units = (blocks + k_g * c + 1.0 + (SCALAPACK_WORK if p > 1 else 0.0) + static) if k_g else 0.0
         if unit * units > worst:
             worst, worst_kg, worst_p = unit * units, k_g, p
     return {"per_rank": BASE + (CONTACT_BASE if contact else 0.0) + worst, "unknowns": unknowns, "harmonics": k_res,

@@ -326,10 +326,10 @@ def _case(**mesh):
 
 
 def test_memory_estimate_matches_measured_peaks():
-    """Measured peak RSS per rank (complex, 2 ranks, no contact): 0.43 GB (n_front 256), 1.70 GB (384);
-    the estimate must cover them without overstating by more than 25 %."""
+    """Measured peak RSS per rank (complex, 2 ranks, no contact, `/usr/bin/time` of the CLI run):
+    0.36 GB (n_front 256), 1.26 GB (384); the estimate must cover them, overstating by at most 25 %."""
     from bie_mpi import memory, mesh as meshmod
-    for n_front, measured in ((256, 0.43e9), (384, 1.70e9)):
+    for n_front, measured in ((256, 0.36e9), (384, 1.26e9)):
         case = _case(n_front=n_front)
         est = memory.estimate(case, meshmod.build(case), ranks=2)["per_rank"]
         assert measured <= est <= 1.25 * measured, (n_front, est)
