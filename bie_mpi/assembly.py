@@ -1,8 +1,9 @@
 """PETSc matrices and solvers from numpy blocks; knows PETSc, not physics.
 
-Rows are split over the ranks by whole elements (DenseSystem). A complex PETSc build takes the complex blocks
-as they are; a real build takes the real 2×2 embedding of seed App. A, x + iy ↦ (x, y) per unknown,
-a + ib ↦ [[a, −b], [b, a]]; a real block (static problem) needs no embedding in either build.
+Rows are split over the ranks by whole elements (DenseSystem). A complex PETSc build takes the
+complex blocks as they are; a real build takes the real 2×2 embedding of seed App. A,
+x + iy ↦ (x, y) per unknown, a + ib ↦ [[a, −b], [b, a]]; a real block (static problem) needs no
+embedding in either build.
 
 The default direct solver: LAPACK LU on one rank; on several, ScaLAPACK on a MATSCALAPACK matrix
 assembled in its own block-cyclic row layout (MPIDense has no parallel LU of its own in PETSc 3.18).
@@ -129,7 +130,7 @@ class DenseSystem:
         else:
             lo, hi = element_range(n_el, comm)
             elements = np.arange(lo, hi)
-        # complex rows of H held here (global unknown indices), and those rows
+        # the complex rows of H held here: global unknown indices 2p + α of the elements p
         self.rows = (elements[:, None] * dof_el + np.arange(dof_el)).ravel()
         self.all_rows = comm.allgather(self.rows)
         if rows_from is not None and np.array_equal(rows_from.rows, self.rows):
