@@ -8,7 +8,9 @@ For every rank count R and mesh size (mesh.n_front) the driver starts one MPI jo
 own) that measures, in this order:
   1. the ceiling: dense complex matrix multiply (zgemm, n = GEMM_N, all ranks at once, one BLAS
      thread each), 8n³ flops per product; the job's rate is the sum over its ranks;
-  2. the no-contact case (the default case at that size, one harmonic, LU over all R ranks):
+  2. the no-contact case (the default case at that size, one harmonic, LU over all R ranks), run
+     NO_CONTACT_REPEATS times in the job and each phase's best kept, as for the ceiling (every LU
+     time is kept too: lu_samples_s):
      assembly (on several ranks straight into ScaLAPACK's block-cyclic rows), LU (8/3 n³ flops for
      n complex unknowns), condition estimate, solve, HDF5 output;
   3. the contact case with `--harmonics` odd harmonics: per harmonic assembly and LU (each on its
@@ -35,6 +37,9 @@ import time
 GEMM_N = 2048
 # Growth exponents are fitted over this many of the largest sizes (small sizes are overhead-bound).
 FIT_POINTS = 4
+# Runs of the no-contact case per job; each phase reports its best (single runs of a 0.5 s LU on
+# two ranks moved by up to 20 % between jobs, the ceiling is a best of 2 as well).
+NO_CONTACT_REPEATS = 2
 # Seconds one worker job may take before the driver gives up on it.
 WORKER_TIMEOUT = 3600
 DEFAULT_N_FRONT = 256
@@ -88,6 +93,14 @@ def _no_contact(case, comm, path):
             "solve_s": t["solve"], "output_s": out_s, "total_s": total + out_s}
 
 
+def _no_contact_best(case, comm, path):
+    """_no_contact NO_CONTACT_REPEATS times: each figure its best (least seconds, most GF/s)."""
+    runs = [_no_contact(case, comm, path) for _ in range(NO_CONTACT_REPEATS)]
+    best = {k: (max if k.endswith("gflops") else min)(r[k] for r in runs) for k in runs[0]}
+    best["lu_samples_s"] = [r["lu_s"] for r in runs]
+    return best
+
+
 def _contact(case, comm, path):
     import numpy as np
     from mpi4py import MPI
@@ -138,7 +151,7 @@ def worker(args):
         n_el = meshmod.build(free).n
         fig = {"n_front": args.n_front, "symmetry": args.symmetry, "ranks": comm.size, "aspect": args.aspect,
                "k2a": args.k2a, "n_elements": n_el, "n_unknowns": 2 * n_el, "gemm": _gemm(comm),
-               "no_contact": _no_contact(free, comm, os.path.join(tmp, "free.h5")),
+               "no_contact": _no_contact_best(free, comm, os.path.join(tmp, "free.h5")),
                "contact": _contact(contact, comm, os.path.join(tmp, "contact.h5"))}
         rss = comm.gather(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024, root=0)
         comm.Barrier()

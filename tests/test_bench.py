@@ -41,10 +41,13 @@ def test_every_configuration_ran(bench):
 
 
 def test_flop_accounting(bench):
-    """LU rate = (8/3) n³ / LU seconds for n complex unknowns, per harmonic too."""
+    """LU rate = (8/3) n³ / LU seconds for n complex unknowns, per harmonic too; the no-contact LU is
+    the best of its NO_CONTACT_REPEATS samples."""
+    from bie_mpi.bench import NO_CONTACT_REPEATS
     res, _ = bench
     for r in res["runs"]:
         nc = r["no_contact"]
+        assert len(nc["lu_samples_s"]) == NO_CONTACT_REPEATS and nc["lu_s"] == min(nc["lu_samples_s"])
         assert nc["lu_gflops"] == pytest.approx(8 / 3 * r["n_unknowns"] ** 3 / nc["lu_s"] / 1e9, rel=1e-9)
         for h in r["contact"]["harmonics"]:
             assert h["unknowns"] == r["n_unknowns"]
