@@ -54,8 +54,11 @@ GRADING_N_FRONT, FRONT_RATIOS = {1.0: 192, 0.5: 256}, (0.5, 0.75, 1.5, 2.0)
 FRONT_GRADINGS, UNGRADED_SEQ = (0.0, 0.5, 1.5), (176, 256, 384)
 KERNEL_N_FRONT, KERNELS = {1.0: 192, 0.5: 256}, (("series", 10), ("series", 20), ("series", 30), ("closed", 30))
 CONTACT_N_FRONT, CONTACT_G, HARMONICS = {1.0: 128, 0.5: 176}, 0.3, (4, 8, 16, 32, 64)
-# A retimed run must reproduce its SIFs to this relative tolerance (same ranks: only BLAS rounding order).
-REPEAT_RTOL = 1e-12
+# A retimed run must reproduce its SIFs to this relative tolerance: only the rounding order may differ
+# (BLAS, and the LU's process grid: rows assembled in ScaLAPACK's layout since December 2026), which
+# moves the SIFs by far less (1/2/3 ranks and the real build agree to 1e-8, tests/test_friction_mpi.py)
+# than any error on the chart (≥ 1e-4).
+REPEAT_RTOL = 1e-9
 ESTIMATORS = (("tip", 4), ("tip", 3), ("tip", 2), ("tip", 1), ("sqrt", 4), ("front", 4))
 
 

@@ -143,7 +143,8 @@ def cond1_rows(block, rows, shift, solve, comm, probes=3, seed=0):
     """Lower-bound estimate of cond1(S), S = H + shift·I, distributed by rows, after S is factorised.
 
     block: this rank's rows of H (m, n), global row indices `rows` (m,) (DenseSystem.block and .rows;
-    every row on exactly one rank); solve(rhs) → S⁻¹ rhs for a full vector on every rank (DenseSystem.solve, collective).
+    every row on exactly one rank); solve(rhs) → S⁻¹ rhs for a full vector on every rank
+    (DenseSystem.solve, collective).
     ‖S‖₁ exactly (column sums, allreduce); ‖S⁻¹‖₁ ≥ max over probes of ‖S⁻¹b‖₁/‖b‖₁ (LINPACK-style
     probes: random ±1 vectors and the column of the largest column sum), so the result never
     overstates the condition; a singular S shows as inf or a huge value. Two smooth probes (every

@@ -20,7 +20,8 @@ contact.min_ppw, as HarmonicSet decides; the rest take the impedance closure and
 to G = min(ranks, resolved) groups round-robin. At k2a = 0 every harmonic shares one rows block.
 Measured (complex build, 2 ranks, no contact): n_front 256 → 0.36 GB peak RSS per rank
 (estimate 0.43 GB); n_front 384 → 1.26 GB (estimate 1.36 GB); one rank, n_front 256: 0.47 GB
-(estimate 0.57 GB). Before the rows went straight into ScaLAPACK's layout: 0.43 / 1.70 GB. With contact add CONTACT_BASE.
+(estimate 0.57 GB). Before the rows went straight into ScaLAPACK's layout: 0.43 / 1.70 GB.
+With contact add CONTACT_BASE.
 The `-bie_mat_type aij` (MUMPS) route stores the dense matrix sparse and needs more than this estimate.
 
 The node total is the per-rank peak times the ranks sharing rank 0's node (MPI COMM_TYPE_SHARED),
@@ -32,8 +33,9 @@ import numpy as np
 
 # The static rows shared by the harmonics of a contact run while they are assembled (real: ½ unit).
 STATIC_SHARE = 0.5
-# Several ranks: ScaLAPACK's working memory during the LU and the condition estimate's |H| [units];
-# measured peaks (2 ranks, n_front 256 / 384) lie 0.6 / 1.4 units above the matrices and temporaries.
+# Several ranks: ScaLAPACK's working memory during the LU and the condition estimate's |H| [units]:
+# the measured peaks (2 ranks, n_front 256 / 384) are 2.6 / 3.4 units above BASE, where the rows, the
+# matrix and the temporaries make 3; ¾ covers the larger with a margin.
 SCALAPACK_WORK = 0.75
 # Interpreter, numpy, MPI, PETSc, mesh and operator tables per rank [B] (measured ~0.15 GB; rounded up).
 BASE = 0.2e9

@@ -180,6 +180,22 @@ def run_mpi(
     return run_command(cmd, env=mpi_env(scalar, extra_env), timeout=timeout, cwd=cwd)
 
 
+def run_script_or_skip(tmp_path, text: str, args: Sequence[str] = (), scalar: str = "complex",
+                       nranks: int = 2, timeout: float = 180) -> subprocess.CompletedProcess:
+    """Write `text` to tmp_path/script.py and run it under mpirun (run_python); the calling test is
+    skipped where mpirun or a PETSc build of that scalar type is missing, and fails on a non-zero exit."""
+    import pytest
+    if not has_mpirun():
+        pytest.skip("mpirun not found")
+    if not has_scalar(scalar):
+        pytest.skip(skip_reason(scalar))
+    script = Path(tmp_path) / "script.py"
+    script.write_text(text)
+    res = run_python(nranks, script, args, scalar=scalar, timeout=timeout)
+    assert res.returncode == 0, f"stdout:\n{res.stdout}\nstderr:\n{res.stderr}"
+    return res
+
+
 _PROBE = (
     "import bie_mpi\n"
     "from petsc4py import PETSc\n"

@@ -13,7 +13,7 @@ from mpi4py import MPI  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
 
 from bie_mpi.assembly import DenseSystem  # noqa: E402
-from mpi_util import has_mpirun, has_scalar, run_python, skip_reason  # noqa: E402
+from mpi_util import run_script_or_skip  # noqa: E402
 
 # A diagonally dominant complex 40 × 40 system: LU and GMRES both reach rounding level.
 N_EL, DOF = 20, 2
@@ -100,8 +100,8 @@ _TWO_RANKS = textwrap.dedent(
         rows = np.concatenate(comm.allgather(s.rows))
         assert np.array_equal(np.sort(rows), np.arange(n))            # every row once
         per = 2 * dof if s.embed else dof                             # PETSc rows per element
-        first = 0 if comm.rank == 0 else 64 // per * dof
-        assert s.rows[0] == first                                     # rank r starts at block r
+        block = 64 // per * dof                                       # complex rows per 64 PETSc rows
+        assert np.array_equal(s.rows, [i for i in range(n) if (i // block) % comm.size == comm.rank])
         s.factor()
         assert s.factored.handle == s.ksp.getPC().getFactorMatrix().handle
         b = np.arange(n) + 1j
@@ -122,25 +122,13 @@ _TWO_RANKS = textwrap.dedent(
 @pytest.mark.mpi
 @pytest.mark.parametrize("scalar", ["complex", "real"])
 def test_two_ranks_assemble_in_the_scalapack_layout(tmp_path, scalar):
-    if not has_mpirun():
-        pytest.skip("mpirun not found")
-    if not has_scalar(scalar):
-        pytest.skip(skip_reason(scalar))
-    script = tmp_path / "two_ranks.py"
-    script.write_text(_TWO_RANKS)
-    res = run_python(2, script, ["check"], scalar=scalar, timeout=180)
-    assert res.returncode == 0, f"stdout:\n{res.stdout}\nstderr:\n{res.stderr}"
+    res = run_script_or_skip(tmp_path, _TWO_RANKS, ["check"], scalar=scalar)
     assert sorted(l for l in res.stdout.splitlines() if l.startswith("OK")) == ["OK 0", "OK 1"]
 
 
 @pytest.mark.mpi
 def test_two_ranks_refuse_another_grid(tmp_path):
     """The rows are dealt whole to the ranks: a (1 × 2) grid is refused with the option's name."""
-    if not has_mpirun():
-        pytest.skip("mpirun not found")
-    script = tmp_path / "two_ranks.py"
-    script.write_text(_TWO_RANKS)
-    res = run_python(2, script, ["bad-grid"], timeout=180)
-    assert res.returncode == 0, f"stdout:\n{res.stdout}\nstderr:\n{res.stderr}"
+    res = run_script_or_skip(tmp_path, _TWO_RANKS, ["bad-grid"])
     refused = [l for l in res.stdout.splitlines() if l.startswith("REFUSED")]
     assert len(refused) == 2 and all("-mat_scalapack_grid_height" in l and "(2)" in l for l in refused)

@@ -4,12 +4,11 @@
 import json
 import os
 import subprocess
-import sys
 import textwrap
 
 import pytest
 
-from mpi_util import REPO_ROOT, has_mpirun, has_scalar, python_executable, run_python, skip_reason
+from mpi_util import REPO_ROOT, has_mpirun, python_executable, run_python, run_script_or_skip
 
 _SCRUB = (
     "PETSC_DIR", "PETSC_ARCH", "BIE_MPI_SCALAR", "OMPI_COMM_WORLD_SIZE", "PMI_SIZE",
@@ -176,14 +175,7 @@ _HELLO = textwrap.dedent(
 @pytest.mark.mpi
 @pytest.mark.parametrize("scalar, dtype", [("complex", "complex128"), ("real", "float64")])
 def test_two_rank_petsc_hello(tmp_path, scalar, dtype):
-    if not has_mpirun():
-        pytest.skip("mpirun not found")
-    if not has_scalar(scalar):
-        pytest.skip(skip_reason(scalar))
-    script = tmp_path / "hello.py"
-    script.write_text(_HELLO)
-    res = run_python(2, script, scalar=scalar, timeout=180)
-    assert res.returncode == 0, f"stdout:\n{res.stdout}\nstderr:\n{res.stderr}"
+    res = run_script_or_skip(tmp_path, _HELLO, scalar=scalar)
     lines = sorted(l.split() for l in res.stdout.splitlines() if l.startswith("RANK "))
     assert lines == [["RANK", "0", "2", dtype, "1"], ["RANK", "1", "2", dtype, "1"]], res.stdout
 
