@@ -20,8 +20,8 @@ k2a > 0 — Richardson extrapolation v ≈ v∞ + C h^p (h = 1/n_front, p fitted
 meshes of the mesh sequence (in K for the harmonics knob, with h = 1/K); the same extrapolation
 applied at k2a = 0 is compared with the exact values (postprocess/speed_accuracy.py prints it).
 Runs are appended to the JSON as they finish; a rerun skips the runs already there (resumable);
-`--retime 1,2` solves the finished runs of those shapes at the charted k2a (K2A) again and keeps the new times (the values
-must repeat to REPEAT_RTOL), for times measured on an otherwise idle machine.
+`--retime 1,2` solves the finished runs of those shapes at the charted and checked k2a (K2A, CHECK_K2A) again and
+keeps the new times (the values must repeat to REPEAT_RTOL), for times measured on an otherwise idle machine.
 Times are wall seconds on the ranks this script runs on (assembly + LU + solve [+ loop]).
 """
 import argparse
@@ -55,10 +55,11 @@ FRONT_GRADINGS, UNGRADED_SEQ = (0.0, 0.5, 1.5), (176, 256, 384)
 KERNEL_N_FRONT, KERNELS = {1.0: 192, 0.5: 256}, (("series", 10), ("series", 20), ("series", 30), ("closed", 30))
 CONTACT_N_FRONT, CONTACT_G, HARMONICS = {1.0: 128, 0.5: 176}, 0.3, (4, 8, 16, 32, 64)
 # A retimed run must reproduce its SIFs to this relative tolerance: only the rounding order may differ
-# (BLAS, and the LU's process grid: rows assembled in ScaLAPACK's layout since December 2026), which
-# moves the SIFs by far less (1/2/3 ranks and the real build agree to 1e-8, tests/test_friction_mpi.py)
-# than any error on the chart (≥ 1e-4).
-REPEAT_RTOL = 1e-9
+# (BLAS; the LU's process grid and the row blocks kernels are evaluated in, since the rows go straight
+# into ScaLAPACK's layout). With the hybrid kernel that moves the SIFs by < 1e-9; the closed-form
+# kernel's cancellation at small k·r amplifies it to 1.0e-6 (penny, k2a = 1, n_front 192, measured);
+# both far below any error on the chart (≥ 1e-4).
+REPEAT_RTOL = 1e-5
 ESTIMATORS = (("tip", 4), ("tip", 3), ("tip", 2), ("tip", 1), ("sqrt", 4), ("front", 4))
 
 
@@ -173,7 +174,7 @@ def main():
     done = comm.bcast(done, root=0)
     retime = [1.0 / float(v) for v in args.retime.split(",") if v]
     todo = [c for c in configs(args.only.split(",")) if key(c) not in done or
-            (c["aspect"] in retime and c["k2a"] in K2A and "invalid" not in done[key(c)])]
+            (c["aspect"] in retime and c["k2a"] in K2A + CHECK_K2A and "invalid" not in done[key(c)])]
     for n, c in enumerate(todo, 1):
         try:
             res = (solve_contact if c["knob"] == "harmonics" else solve_free)(c, comm)
