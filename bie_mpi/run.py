@@ -153,7 +153,7 @@ def _free_solve(st, comm):
                 "solve": t3 - t2}
 
 
-def _no_contact(st, comm):
+def no_contact(st, comm):
     du, timing = _free_solve(st, comm)
     du_coarse = None
     if st.coarse is not None:
@@ -238,7 +238,7 @@ def solve_case(case, comm):
     st = Setting(case)
     log(comm, f"{st.mesh.n} elements ({st.sv['symmetry']}), {2 * st.mesh.n} complex unknowns per harmonic, "
               f"k2a = {st.k2a:g}, {comm.size} rank(s), PETSc scalar {np.dtype(PETSc.ScalarType).name}")
-    run = _no_contact if case["contact"] is None else _contact
+    run = no_contact if case["contact"] is None else _contact
     groups, timing = run(st, comm)
     timing["total"] = time.perf_counter() - t_start
     if comm.rank != 0:

@@ -142,7 +142,7 @@ def estimate(case, frictions):
     3 × 16 (2N)² bytes over the ranks. Time: assembly 2.0e-6 N² s per harmonic on 2 ranks and
     0.2 s per 1000 unknowns² of projection loop (penny, n_front 256, measured December 2026). With
     mesh.richardson_n_front (no contact) the coarse mesh's assembly time is added, not its memory:
-    it is solved after the main mesh's system is freed (run._no_contact).
+    it is solved after the main mesh's system is freed (run.no_contact).
     """
     n = meshmod.build(case).n
     harmonics = max([1] + [case["contact"]["harmonics"] if f is not None else 1 for f in frictions])
@@ -159,7 +159,7 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
     """Solve one task (every friction value, shared factorisations) and write its file on rank 0."""
     from . import friction as fr, output
     from .harmonics import HarmonicSet
-    from .run import Setting, _no_contact, contact_groups, log, no_contact_groups, provenance
+    from .run import Setting, contact_groups, log, no_contact, no_contact_groups, provenance
 
     path = task_path(spec, folder, task_id)
     if os.path.exists(path) and not overwrite:
@@ -168,7 +168,7 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
     params = dict(tasks(spec)[task_id][1])
     frictions = spec[FRICTION_KEY]
     first = next((f for f in frictions if f is not None), None)
-    case = task_case(base, params, first)
+    case = task_case(base, params, first, frictions)
     st = Setting(case)
     # mesh.richardson_n_front is for no contact only (case.validate): such a task is one case run
     two_meshes = st.coarse is not None
@@ -186,7 +186,7 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
         t1 = time.perf_counter()
         case_f = task_case(base, params, f, frictions)
         if two_meshes:
-            res = _no_contact(st, comm)[0]
+            res = no_contact(st, comm)[0]
         elif f is None:
             du = hset.solve_free(st.operator().load(1.0))
             res = no_contact_groups(st, du.reshape(-1, 2)) if comm.rank == 0 else None

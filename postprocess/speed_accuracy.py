@@ -29,9 +29,10 @@ import numpy as np  # noqa: E402
 TARGET = 0.5
 # The mesh of the seed sweep (jobs/seed_figs.yaml), whose accuracy is printed too.
 SWEEP_N_FRONT = 176
-# One mesh (mesh.richardson_n_front 0, what friction runs use): n_front 256, tip on 4 rows — the diamond;
+# One mesh (mesh.richardson_n_front 0, what friction runs use): n_front 256, tip on 4 rows — the diamond.
+ONE_MESH = {"n_front": 256, "estimator": "tip4"}
 # 16 odd harmonics, the contact default — the star of the harmonics chart.
-ONE_MESH = {"n_front": 256, "estimator": "tip4", "harmonics": 16}
+CONTACT_HARMONICS = 16
 # The default no-contact setting (richardson_n_front and sif_rows auto): the SIFs of n_front 256
 # extrapolated with 176, tip estimator on 2 rows — drawn as the star.
 RICHARDSON = {"coarse": 176, "fine": 256, "estimator": "tip2"}
@@ -166,7 +167,7 @@ def chart_free(runs, refs, out):
                           label="default: 176 → 256, tip 2 rows")
             d = next((r for r in mesh if r["config"]["n_front"] == ONE_MESH["n_front"]), None)
             if d:
-                ax.loglog([d["time_s"]], [error(d["values"]["tip4"], ref)], "D", ms=8, mfc="gold", mec="k",
+                ax.loglog([d["time_s"]], [error(d["values"][ONE_MESH["estimator"]], ref)], "D", ms=8, mfc="gold", mec="k",
                           label="one mesh (256, tip 4 rows)", zorder=5)
             ax.axhline(TARGET, color="grey", lw=0.8, ls="--")
             ax.set_title(f"a/b = {1 / aspect:g}, k2a = {k2a:g}" + (" (exact ref.)" if k2a == 0 else " (Richardson ref.)"),
@@ -208,7 +209,7 @@ def chart_harmonics(runs, refs_h, out):
                 ax.annotate(f"K={r['config']['harmonics']}", (r["time_s"], x), fontsize=6, xytext=(2, 2),
                             textcoords="offset points")
                 rows.append(("harmonics", aspect, k2a, f"K={r['config']['harmonics']}", r["time_s"], x))
-                if r["config"]["harmonics"] == ONE_MESH["harmonics"]:
+                if r["config"]["harmonics"] == CONTACT_HARMONICS:
                     ax.loglog([r["time_s"]], [x], "*", ms=14, mfc="gold", mec="k", zorder=5)
         ax.axhline(TARGET, color="grey", lw=0.8, ls="--")
         ax.set_title(f"a/b = {1 / aspect:g}, contact g = 0.3: odd harmonics K (star: default 16)", fontsize=9)
@@ -254,7 +255,7 @@ def one_mesh_table(runs, refs, n_front=ONE_MESH["n_front"]):
                   and r["config"]["k2a"] == k2a and r["config"]["n_front"] == n_front), None)
         if d is None:
             continue
-        v = d["values"]["tip4"]
+        v = d["values"][ONE_MESH["estimator"]]
         spread = max(abs(e[0] / e[1] - 1) for e in ext) * 100
         rows.append((1 / aspect, k2a, 100 * (v[0] / ref[0] - 1), 100 * (v[1] / ref[1] - 1),
                      100 * max(abs(v[0] - ref[0]), abs(v[1] - ref[1])), spread, d["time_s"]))
