@@ -6,8 +6,8 @@
         [--orders 1,3,5,9] [--restarts 10,30,200] [--pcs none,jacobi,bjacobi]
 
 One rank (COMM_SELF). Per matrix H (k2a = 1 under refinement, then the k2a sweep on one mesh):
-  cond1 exact ‖H‖₁‖H⁻¹‖₁ (numpy inverse), LAPACK ?gecon (faults.cond1_dense), the project's
-  distributed lower bound (faults.cond1_rows via harmonics.factor_checked, as every run does),
+  cond1 exact ‖H‖₁‖H⁻¹‖₁ (numpy inverse), LAPACK ?gecon (conditioning.cond1_dense), the project's
+  distributed lower bound (conditioning.cond1_rows via harmonics.factor_checked, as every run does),
   σ_min, σ_max (numpy SVD up to MAX_SVD_UNKNOWNS), and GMRES(restart) with each preconditioner:
   iterations, PETSc converged reason, time, and the SIF error against LU (of the last iterate
   when GMRES stops without converging). The fitted exponents p, q of cond1 ∝ n_front^p ∝ N^q
@@ -31,9 +31,13 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
 
-from bie_mpi import assembly, case as casemod, faults, friction  # noqa: E402
-from bie_mpi.harmonics import factor_checked, odd_orders  # noqa: E402
-from bie_mpi.run import Setting  # noqa: E402
+from bie_mpi.solve import dense as assembly  # noqa: E402
+from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.solve import conditioning  # noqa: E402
+from bie_mpi.solve import friction  # noqa: E402
+from bie_mpi.solve.harmonics import factor_checked  # noqa: E402
+from bie_mpi.solve.friction import odd_orders  # noqa: E402
+from bie_mpi.app.setting import Setting  # noqa: E402
 
 COMM = MPI.COMM_SELF
 # Singular values by a full numpy SVD only up to this many unknowns: 2790 (penny, n_front 256)
@@ -115,7 +119,7 @@ def assemble(aspect, n_front, k2a):
 def lu(st, op, block, k2a):
     """LU as every run does it (harmonics.factor_checked): (cond1_rows, SIFs, Δu) for the uniform load."""
     s = system(st, block, k2a)
-    est = factor_checked(s, 1, 0.0, COMM)
+    est = factor_checked(s, 1, COMM)
     du = s.solve(op.load(1.0))
     s.destroy()
     return est, st.sif(du.reshape(-1, 2)), du
@@ -128,7 +132,7 @@ def study(aspect, n_front, k2a, restarts, pcs):
     row = {"a_over_b": 1 / aspect, "n_front": n_front, "N": st.mesh.n, "unknowns": 2 * st.mesh.n, "k2a": k2a,
            "h_min": float(np.sqrt(st.mesh.areas.min())), "h_median": float(np.sqrt(np.median(st.mesh.areas))),
            "assembly_s": time.perf_counter() - t0, "cond1_exact": cond1_exact(block),
-           "cond1_gecon": faults.cond1_dense(block)}
+           "cond1_gecon": conditioning.cond1_dense(block)}
     if block.shape[0] <= MAX_SVD_UNKNOWNS:
         sv = np.linalg.svd(block, compute_uv=False)
         row.update(sigma_max=float(sv[0]), sigma_min=float(sv[-1]))
@@ -171,7 +175,7 @@ def contact(aspect, n_front, k2a, orders):
              "cond1_S": cond1_exact(block + shift * np.eye(block.shape[0]))}
         for key, sh in (("cond1_rows_H", 0.0), ("cond1_rows_S", shift)):
             s = system(st, block, k * k2a, shift=sh)
-            r[key] = factor_checked(s, int(k), sh, COMM)
+            r[key] = factor_checked(s, int(k), COMM)
             s.destroy()
         rows.append(r)
         print(f"a/b={r['a_over_b']:g} n_front={n_front} k={k:2d} (k·k2a={k * k2a:g}, shift γλ_k = {shift:.3f}): "

@@ -22,8 +22,11 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import case as casemod, friction, richardson, run  # noqa: E402
-from bie_mpi.sif import FrontStations  # noqa: E402
+from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.solve import friction  # noqa: E402
+from bie_mpi.results import richardson  # noqa: E402
+from bie_mpi.app.setting import Setting  # noqa: E402
+from bie_mpi.results.sif import FrontStations  # noqa: E402
 
 G, MESHES, SHAPES, ROWS = 0.3, (176, 256, 384), (1.0, 0.5), (2, 4)
 # study: (k2a values, odd harmonics, contact.min_ppw)
@@ -37,7 +40,7 @@ def solve(study, k2a, aspect, n_front, comm):
            "contact": {"friction": G, "normal_pressure": 1.0, "harmonics": harmonics, "min_ppw": min_ppw,
                        "report_every": 10 ** 9}, "output": {"path": "unused.h5"}}
     case = casemod.validate(raw)
-    st = run.Setting(case)
+    st = Setting(case)
     t0 = time.perf_counter()
     grid, hset = st.contact_set(comm)
     resolved = [grid.orders[j] for j in hset.resolved]

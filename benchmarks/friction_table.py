@@ -17,8 +17,9 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import case as casemod, friction  # noqa: E402
-from bie_mpi.run import Setting  # noqa: E402
+from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.solve import friction  # noqa: E402
+from bie_mpi.app.setting import Setting  # noqa: E402
 
 
 def main():

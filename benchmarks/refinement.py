@@ -16,8 +16,8 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import case as casemod  # noqa: E402
-from bie_mpi.run import solve_case  # noqa: E402
+from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.app.drivers import solve_case  # noqa: E402
 
 # Independent semi-analytical values for the penny, ν = 0.25 (../shared/reference/README.md).
 PENNY_CHECK = {1.0: (1.1426, 1.1371), 2.0: (1.2356, 1.1795)}

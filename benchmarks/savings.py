@@ -12,7 +12,7 @@
    Δu2, Δu3 coupled), both dense complex through the same DenseSystem path (a random diagonally
    dominant matrix of that size: only the cost is measured here, not physics).
 4. Static part shared by the harmonics: the contact set-up with the static rows computed once
-   (run.Setting.static_cache) against once per harmonic.
+   (Setting.static_cache) against once per harmonic.
 5. Factorisation reuse: the contact loop (K = 16, g = 0.3) with one LU per harmonic against
    refactorising every harmonic at every iteration (iterations × measured LU time), and one
    set-up shared by three friction values (a sweep task) against three set-ups.
@@ -28,8 +28,12 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import assembly, case as casemod, friction, run  # noqa: E402
-from bie_mpi.harmonics import HarmonicSet, odd_orders  # noqa: E402
+from bie_mpi.solve import dense as assembly  # noqa: E402
+from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.solve import friction  # noqa: E402
+from bie_mpi.app.setting import Setting  # noqa: E402
+from bie_mpi.solve.harmonics import HarmonicSet  # noqa: E402
+from bie_mpi.solve.friction import odd_orders  # noqa: E402
 
 FRICTIONS = (0.02, 0.3, 0.9)
 
@@ -54,7 +58,7 @@ def _wall(comm, f):
 def symmetry(n_front, k2a, comm):
     out = {}
     for sym in ("quarter", "full"):
-        st = run.Setting(_case(n_front, k2a, sym))
+        st = Setting(_case(n_front, k2a, sym))
         op = st.operator()
         t_asm, system = _wall(comm, lambda: assembly.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=False))
         t_lu, _ = _wall(comm, system.factor)
@@ -90,7 +94,7 @@ def normal_coupling(n_el, comm):
 
 def reuse(n_front, k2a, comm):
     case = _case(n_front, k2a, harmonics=16)
-    st, c = run.Setting(case), case["contact"]
+    st, c = Setting(case), case["contact"]
     t_setup, (grid, hset) = _wall(comm, lambda: st.contact_set(comm))
     lu = comm.allreduce(sum(h["lu"] for h in hset.per_harmonic.values()), op=MPI.MAX)
     loops = []
@@ -110,7 +114,7 @@ def main():
     comm = MPI.COMM_WORLD
     res = {"n_front": args.n_front, "k2a": args.k2a, "ranks": comm.size}
     res["symmetry"] = symmetry(args.n_front, args.k2a, comm)
-    st = run.Setting(_case(args.n_front, args.k2a, harmonics=4))
+    st = Setting(_case(args.n_front, args.k2a, harmonics=4))
     res["odd_only"] = harmonic_setup(odd_orders(4), st, comm)
     res["all_orders"] = harmonic_setup(np.arange(1, 9), st, comm)
     st.static_cache = None

@@ -36,10 +36,14 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import assembly, case as casemod, friction, run  # noqa: E402
-from bie_mpi.mesh import MeshError  # noqa: E402
-from bie_mpi.operator import Operator  # noqa: E402
-from bie_mpi.sif import FrontStations  # noqa: E402
+from bie_mpi.solve import dense as assembly  # noqa: E402
+from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.solve import friction  # noqa: E402
+from bie_mpi.app.setting import Setting
+from bie_mpi.results.groups import ratio_to_static  # noqa: E402
+from bie_mpi.bem.mesh import MeshError  # noqa: E402
+from bie_mpi.bem.operator import Operator  # noqa: E402
+from bie_mpi.results.sif import FrontStations  # noqa: E402
 
 SHAPES = (1.0, 0.5)
 K2A = (0.0, 1.0, 3.0, 5.0)
@@ -108,7 +112,7 @@ def _case(c):
 
 def _at_front(st, k_ii, k_iii):
     """(|K_II/K_st|(β=0), |K_III/K_st|(β=90°)) from K at the sorted stations."""
-    return st.at_front(run._ratio(k_ii, st.static[0]), run._ratio(k_iii, st.static[1]))
+    return st.at_front(ratio_to_static(k_ii, st.static[0]), ratio_to_static(k_iii, st.static[1]))
 
 
 def _estimates(st, du):
@@ -122,7 +126,7 @@ def _estimates(st, du):
 
 def solve_free(c, comm):
     case = _case(c)
-    st = run.Setting(case)
+    st = Setting(case)
     op = st.operator() if c.get("n_terms") is None else Operator(
         st.mesh, st.k2a, st.mat.nu, kernel=c["kernel"], n_terms=c["n_terms"])
     comm.Barrier()
@@ -142,7 +146,7 @@ def solve_free(c, comm):
 
 def solve_contact(c, comm):
     case = _case(c)
-    st = run.Setting(case)
+    st = Setting(case)
     cc = case["contact"]
     comm.Barrier()
     t0 = time.perf_counter()

@@ -2,7 +2,7 @@
 
 # Must run before numpy / petsc4py are imported anywhere in this package:
 # it picks the PETSc build (PETSC_DIR) and the BLAS thread count.
-from bie_mpi import environment as _environment
+from bie_mpi.runtime import environment as _environment
 
 _environment.prepare()
 

@@ -46,7 +46,8 @@ PROG = "fig2_contact_maps"
 def load(path):
     """Read a contact result: dict with the whole-crack polygons and fields at all samples."""
     import yaml
-    from bie_mpi import case as casemod, mesh as meshmod
+    from bie_mpi import config as casemod
+    from bie_mpi.bem import mesh as meshmod
 
     with open_h5(path) as f:
         if "case" not in f.attrs or "mesh" not in f:

@@ -57,7 +57,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.special import gammaln, logsumexp  # noqa: E402
 
-from bie_mpi.kernels import (N_TERMS, SWITCH, _series_coefficients, dynamic_coefficients,  # noqa: E402
+from bie_mpi.bem.kernels import (N_TERMS, SWITCH, _series_coefficients, dynamic_coefficients,  # noqa: E402
                              static_coefficients, wave_ratio)
 from test_kernels import REL_TOL, reference_coefficients  # noqa: E402
 

@@ -12,7 +12,7 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
 
-from bie_mpi.assembly import DenseSystem  # noqa: E402
+from bie_mpi.solve.dense import DenseSystem  # noqa: E402
 from mpi_util import run_script_or_skip  # noqa: E402
 
 # A diagonally dominant complex 40 × 40 system: LU and GMRES both reach rounding level.
@@ -77,8 +77,8 @@ _TWO_RANKS = textwrap.dedent(
     petsc4py.init([])
     from mpi4py import MPI
     from petsc4py import PETSc
-    from bie_mpi import faults
-    from bie_mpi.assembly import DenseSystem
+    from bie_mpi.solve import conditioning
+    from bie_mpi.solve.dense import DenseSystem
     comm = MPI.COMM_WORLD
     n_el, dof = 101, 2
     n = n_el * dof
@@ -109,8 +109,8 @@ _TWO_RANKS = textwrap.dedent(
         S = h + shift * np.eye(n)
         assert np.allclose(x, np.linalg.solve(S, b), rtol=1e-10, atol=0)
         assert np.allclose(s.multiply(b), h @ b, rtol=1e-12, atol=0)
-        est = faults.cond1_rows(s.block, s.rows, shift, s.solve, comm)
-        ref = faults.cond1_rows(h, np.arange(n), shift, lambda v: np.linalg.solve(S, v), MPI.COMM_SELF)
+        est = conditioning.cond1_rows(s.block, s.rows, shift, s.solve, comm)
+        ref = conditioning.cond1_rows(h, np.arange(n), shift, lambda v: np.linalg.solve(S, v), MPI.COMM_SELF)
         assert abs(est / ref - 1) < 1e-9, (est, ref)
         s.destroy()
     for line in comm.gather(f"OK {comm.rank}") or []:

@@ -1,12 +1,12 @@
-"""Tests of bie_mpi.case: schema defaults, validation messages, --set overrides, YAML loading, dump round trip."""
+"""Tests of bie_mpi.config: schema defaults, validation messages, --set overrides, YAML loading, dump round trip."""
 import copy
 import math
 
 import pytest
 import yaml
 
-from bie_mpi import case as casemod
-from bie_mpi.case import CaseError, SCHEMA, apply_override, defaults, dump, load_case, validate
+from bie_mpi import config as casemod
+from bie_mpi.config import CaseError, SCHEMA, apply_override, defaults, dump, load_case, validate
 
 # Exact-equality round trips need no tolerance; floats compared after a YAML round trip use this
 # (repr-based float dumping in PyYAML is exact, so any nonzero error would be a real loss).
@@ -67,7 +67,7 @@ def test_auto_resolution(n_front, contact, coarse, rows):
 def test_auto_one_mesh_where_the_coarse_mesh_cannot_hold_the_band():
     """a/b = 2.5 at n_front 256: 176 is below mesh.min_n_front (256), so auto keeps one mesh, and the
     mesh builds (the two-mesh default would stop at the coarse mesh's band check)."""
-    from bie_mpi import mesh as meshmod
+    from bie_mpi.bem import mesh as meshmod
     raw = minimal()
     raw["crack"] = {"a": 1.0, "b": 0.4}
     assert meshmod.min_n_front(0.4, 4, 1.0) == 256

@@ -10,7 +10,7 @@ import math
 import yaml
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from bie_mpi.case import CONTACT, SCHEMA, CaseError, apply_override, load_case, validate
+from bie_mpi.config import CONTACT, SCHEMA, CaseError, apply_override, load_case, validate
 
 # Long values are cut to 80 characters in messages; the key, schema text and allowed list add the rest.
 MAX_MESSAGE = 600

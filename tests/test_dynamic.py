@@ -11,9 +11,9 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import case as casemod  # noqa: E402
-from bie_mpi.operator import Operator  # noqa: E402
-from bie_mpi.run import solve_case  # noqa: E402
+from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.bem.operator import Operator  # noqa: E402
+from bie_mpi.app.drivers import solve_case  # noqa: E402
 from mpi_util import REPO_ROOT  # noqa: E402
 
 # Against the independent semi-analytical values (README table), the speed-accuracy issue's 0.5 % in
@@ -154,7 +154,7 @@ def test_kernel_hybrid_vs_series(nf):
 def test_harmonics_sharing_static_rows_give_the_same_blocks():
     """Setting.operator with contact shares the static part of each row chunk between harmonics
     (computed once): the blocks equal those of independent operators, bit for bit."""
-    from bie_mpi.run import Setting
+    from bie_mpi.app.setting import Setting
     raw = yaml.safe_load((REPO_ROOT / "cases" / "penny_friction.yaml").read_text())
     raw["mesh"] = {"n_front": 64}
     st = Setting(casemod.validate(raw))

@@ -56,7 +56,7 @@ def _report(res):
 
 
 def _debian_dir(scalar):
-    from bie_mpi.environment import debian_petsc_dir  # pure stdlib, safe to import here
+    from bie_mpi.runtime.environment import debian_petsc_dir  # pure stdlib, safe to import here
     return debian_petsc_dir(scalar)
 
 
@@ -107,7 +107,7 @@ def test_prepare_is_idempotent_in_process():
         """
         import os, sys
         import bie_mpi
-        from bie_mpi import environment
+        from bie_mpi.runtime import environment
         first = os.environ.get("PETSC_DIR")
         n = len(sys.path)
         environment.prepare()
@@ -124,7 +124,7 @@ def test_prepare_is_idempotent_in_process():
 
 
 def test_debian_dir_glob_prefers_newest(tmp_path):
-    from bie_mpi.environment import debian_petsc_dir
+    from bie_mpi.runtime.environment import debian_petsc_dir
     for ver in ("petsc3.18", "petsc3.9", "petsc3.21", "petsc64-3.30"):
         for s in ("complex", "real"):
             (tmp_path / ver / f"x86_64-linux-gnu-{s}" / "lib/python3/dist-packages/petsc4py").mkdir(parents=True)

@@ -6,7 +6,7 @@ import functools
 import numpy as np
 import pytest
 
-from bie_mpi.kernels import N_TERMS, SWITCH, dynamic_coefficients, wave_ratio
+from bie_mpi.bem.kernels import N_TERMS, SWITCH, dynamic_coefficients, wave_ratio
 from test_kernels import REL_TOL, reference_coefficients
 
 NUS = (0.25, 0.4)

@@ -3,7 +3,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from bie_mpi.kernels import (SWITCH, dynamic_coefficients, dynamic_remainder, static_coefficients,
+from bie_mpi.bem.kernels import (SWITCH, dynamic_coefficients, dynamic_remainder, static_coefficients,
                              static_kernel, wave_ratio)
 
 NUS = (0.0, 0.25, 0.45)

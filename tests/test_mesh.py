@@ -4,7 +4,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 from scipy.spatial import cKDTree
 
-from bie_mpi.mesh import (MeshError, build_quarter, front_arclength_params, front_foot, front_point,
+from bie_mpi.bem.mesh import (MeshError, build_quarter, front_arclength_params, front_foot, front_point,
                           full_from_quarter, perimeter)
 
 # (aspect b/a, n_front) pairs of small meshes; a/b = 2 needs n_front >= 176 with 4 band rings.

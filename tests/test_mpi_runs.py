@@ -89,7 +89,7 @@ def test_one_vs_two_ranks(outdir):
 def test_richardson_run_combines_its_two_meshes(outdir):
     """The file of a two-mesh run holds the main mesh's own K (KII_mesh), and its K is the order-1
     extrapolation of those and of a separate run on the coarse mesh, carried to the same stations."""
-    from bie_mpi import richardson
+    from bie_mpi.results import richardson
     two, coarse = str(outdir / "rich.h5"), str(outdir / "rich_coarse.h5")
     _run_ok(2, two, ("--set", "mesh.richardson_n_front=64", "--set", "solver.sif_rows=2"))
     _run_ok(2, coarse, ("--set", "mesh.n_front=64", "--set", "solver.sif_rows=2"))
@@ -143,7 +143,7 @@ def test_quarter_vs_full(outdir):
 
 def test_hdf5_contract(outdir):
     import bie_mpi
-    from bie_mpi import case as casemod
+    from bie_mpi import config as casemod
 
     path = output(outdir, "c2")
     h = read(path)

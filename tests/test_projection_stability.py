@@ -15,9 +15,12 @@ import pytest
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import case as casemod, friction, projection_baseline  # noqa: E402
-from bie_mpi.harmonics import HarmonicSet, odd_orders  # noqa: E402
-from bie_mpi.run import Setting  # noqa: E402
+from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.solve import friction  # noqa: E402
+from bie_mpi.solve import projection_baseline  # noqa: E402
+from bie_mpi.solve.harmonics import HarmonicSet  # noqa: E402
+from bie_mpi.solve.friction import odd_orders  # noqa: E402
+from bie_mpi.app.setting import Setting  # noqa: E402
 
 COMM = MPI.COMM_SELF
 K2A = (0.05, 1.0, 3.0, 5.0)

@@ -214,7 +214,7 @@ def test_warnings_coarse_mesh_and_unused_petsc_option(tmp_path):
 @pytest.mark.skipif(not has_mpirun(), reason="mpirun not found")
 def test_memory_refusal(tmp_path):
     """n_front 1024 (22 259 quarter elements, ~80 GB per rank) is refused before assembling, quickly."""
-    from bie_mpi import memory
+    from bie_mpi.app import memory
     avail = memory.available_bytes()
     if avail is None or avail > 150e9:
         pytest.skip("MemAvailable unknown or above the case's ~160 GB")
@@ -319,7 +319,7 @@ def test_sigterm_mid_run_then_rerun(tmp_path):
 # --- serial units: memory estimate, condition estimates, output clean-up ----------------------------
 
 def _case(**mesh):
-    from bie_mpi import case as casemod
+    from bie_mpi import config as casemod
     raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": 1.0},
            "load": {"k2a": 1.0}, "mesh": mesh}
     return casemod.validate(raw)
@@ -328,7 +328,8 @@ def _case(**mesh):
 def test_memory_estimate_matches_measured_peaks():
     """Measured peak RSS per rank (complex, 2 ranks, no contact, `/usr/bin/time` of the CLI run):
     0.36 GB (n_front 256), 1.26 GB (384); the estimate must cover them, overstating by at most 25 %."""
-    from bie_mpi import memory, mesh as meshmod
+    from bie_mpi.app import memory
+    from bie_mpi.bem import mesh as meshmod
     for n_front, measured in ((256, 0.36e9), (384, 1.26e9)):
         case = _case(n_front=n_front)
         est = memory.estimate(case, meshmod.build(case), ranks=2)["per_rank"]
@@ -339,7 +340,9 @@ def test_memory_estimate_covers_a_contact_run():
     """cases/penny_friction.yaml (n_front 128, 16 harmonics, complex), measured peak RSS per rank:
     0.334 GB on 1 rank, 0.288 GB on 2 (LU in place); covered, overstated by at most 30 %."""
     import yaml
-    from bie_mpi import case as casemod, memory, mesh as meshmod
+    from bie_mpi import config as casemod
+    from bie_mpi.app import memory
+    from bie_mpi.bem import mesh as meshmod
     case = casemod.validate(yaml.safe_load((REPO_ROOT / "cases" / "penny_friction.yaml").read_text()))
     for ranks, measured in ((1, 0.334e9), (2, 0.288e9)):
         est = memory.estimate(case, meshmod.build(case), ranks=ranks)["per_rank"]
@@ -347,7 +350,8 @@ def test_memory_estimate_covers_a_contact_run():
 
 
 def test_memory_contact_harmonics_and_refusal_text():
-    from bie_mpi import memory, mesh as meshmod
+    from bie_mpi.app import memory
+    from bie_mpi.bem import mesh as meshmod
     case = _case(n_front=64)
     case["contact"] = {"friction": 0.3, "normal_pressure": 1.0, "harmonics": 16, "tol": 1e-8, "max_iter": 10,
                        "step": 1.0, "min_ppw": 10.0, "anderson": 5, "report_every": 1}
@@ -365,55 +369,56 @@ def test_memory_contact_harmonics_and_refusal_text():
 
 
 def test_cond1_dense():
-    from bie_mpi import faults
+    from bie_mpi.solve import conditioning
     rng = np.random.default_rng(1)
     a = rng.normal(size=(40, 40)) + 1j * rng.normal(size=(40, 40))
     exact = np.linalg.cond(a, 1)
-    est = faults.cond1_dense(a)
+    est = conditioning.cond1_dense(a)
     assert exact / 3 <= est <= exact * 1.0000001
     singular = a.copy()
     singular[:, 3] = singular[:, 5]
-    assert faults.cond1_dense(singular) > 1e13 or not np.isfinite(faults.cond1_dense(singular))
-    assert faults.cond1_dense(np.zeros((3, 3))) == np.inf
-    assert faults.conditioning_message(3, 1e3) is None
-    msg = faults.conditioning_message(5, 1e12)
+    assert conditioning.cond1_dense(singular) > 1e13 or not np.isfinite(conditioning.cond1_dense(singular))
+    assert conditioning.cond1_dense(np.zeros((3, 3))) == np.inf
+    assert conditioning.conditioning_message(3, 1e3) is None
+    msg = conditioning.conditioning_message(5, 1e12)
     assert "harmonic k = 5" in msg and "1e+12" in msg and "\n" not in msg
-    assert "singular" in faults.conditioning_message(1, np.inf)
+    assert "singular" in conditioning.conditioning_message(1, np.inf)
 
 
 def test_cond1_rows_serial():
     """The distributed estimator on one rank: a lower bound of cond1, within a factor of a few."""
     from mpi4py import MPI
-    from bie_mpi import faults
+    from bie_mpi.solve import conditioning
     rng = np.random.default_rng(2)
     h = rng.normal(size=(30, 30)) + 1j * rng.normal(size=(30, 30))
     shift = 0.5 + 2j
     s = h + shift * np.eye(30)
     solve = lambda b: np.linalg.solve(s, b)  # noqa: E731
-    est = faults.cond1_rows(h, np.arange(30), shift, solve, MPI.COMM_SELF)
+    est = conditioning.cond1_rows(h, np.arange(30), shift, solve, MPI.COMM_SELF)
     exact = np.linalg.cond(s, 1)
     assert exact / 10 <= est <= exact * (1 + 1e-12)
     # rows held out of order (ScaLAPACK's block-cyclic rows): the same estimate
     perm = rng.permutation(30)
-    assert faults.cond1_rows(h[perm], perm, shift, solve, MPI.COMM_SELF) == pytest.approx(est, rel=1e-12)
+    assert conditioning.cond1_rows(h[perm], perm, shift, solve, MPI.COMM_SELF) == pytest.approx(est, rel=1e-12)
 
 
 def test_output_write_leaves_nothing_on_interrupt(tmp_path, monkeypatch):
-    """faults.Interrupted raised while writing: no file under the final name, no temporary."""
-    from bie_mpi import faults, output
+    """signals.Interrupted raised while writing: no file under the final name, no temporary."""
+    from bie_mpi.runtime import signals
+    from bie_mpi.results import writer as output
     import h5py
     path = tmp_path / "r.h5"
 
     def boom(*a, **k):
-        raise faults.Interrupted(signal.SIGTERM)
+        raise signals.Interrupted(signal.SIGTERM)
     monkeypatch.setattr(h5py.Group, "create_dataset", boom)
-    with pytest.raises(faults.Interrupted):
+    with pytest.raises(signals.Interrupted):
         output.write(str(path), {"x": 1}, {"g": ({"d": [1, 2]}, {})})
     assert not path.exists() and not list(tmp_path.iterdir())
 
 
 def test_stale_temporary_listed_only_for_dead_pids(tmp_path):
-    from bie_mpi import output
+    from bie_mpi.results import writer as output
     path = tmp_path / "r.h5"
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
@@ -424,7 +429,7 @@ def test_stale_temporary_listed_only_for_dead_pids(tmp_path):
 
 
 def test_check_writable_probe(tmp_path):
-    from bie_mpi import output
+    from bie_mpi.results import writer as output
     assert output.check_writable(str(tmp_path / "x.h5"), False) is None
     assert not list(tmp_path.iterdir())  # the probe is gone
     assert "is a folder" in output.check_writable(str(tmp_path), True)

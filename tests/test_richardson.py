@@ -3,9 +3,12 @@ two-mesh SIFs of a no-contact run (mesh.richardson_n_front)."""
 import numpy as np
 import pytest
 
-from bie_mpi import case as casemod, richardson, run
-from bie_mpi.mesh import MeshError
-from bie_mpi.sif import static_sif
+from bie_mpi import config as casemod
+from bie_mpi.results import richardson
+from bie_mpi.app.setting import Setting
+from bie_mpi.results.groups import no_contact_groups
+from bie_mpi.bem.mesh import MeshError
+from bie_mpi.results.sif import static_sif
 
 NU = 0.25
 # Order-1 extrapolation of data exactly K∞ + C h: only rounding remains.
@@ -43,8 +46,8 @@ def test_unfold_follows_the_load_symmetry(component):
 
 @pytest.mark.parametrize("symmetry", ["quarter", "full"])
 def test_front_interpolate_smooth_static_field(symmetry):
-    coarse = run.Setting(_case(0.5, 0.0, 176, 0, symmetry=symmetry))
-    fine = run.Setting(_case(0.5, 0.0, 256, 0, symmetry=symmetry))
+    coarse = Setting(_case(0.5, 0.0, 176, 0, symmetry=symmetry))
+    fine = Setting(_case(0.5, 0.0, 256, 0, symmetry=symmetry))
     for i in (0, 1):
         got = richardson.front_interpolate(coarse.beta, coarse.static[i], fine.beta, coarse.mesh.quarter, i)
         err = np.abs(got - fine.static[i]).max() / np.abs(fine.static[i]).max()
@@ -52,16 +55,16 @@ def test_front_interpolate_smooth_static_field(symmetry):
 
 
 def test_static_penny_extrapolation_reduces_the_error():
-    st = run.Setting(_case(1.0, 0.0, 128, 96))
+    st = Setting(_case(1.0, 0.0, 128, 96))
     du = {}
     for s in (st, st.coarse):
         op = s.operator()
         h = op.block(0, s.mesh.n).real
         du[s] = np.linalg.solve(h, op.load(1.0).real).reshape(-1, 2)
-    groups = run.no_contact_groups(st, du[st], du[st.coarse])
+    groups = no_contact_groups(st, du[st], du[st.coarse])
     data, attrs = groups["sif"]
     ext = (attrs["KII_max_over_static_beta0"], attrs["KIII_max_over_static_beta90"])
-    plain = run.no_contact_groups(st, du[st])["sif"][1]
+    plain = no_contact_groups(st, du[st])["sif"][1]
     mesh = (plain["KII_max_over_static_beta0"], plain["KIII_max_over_static_beta90"])
     assert attrs["richardson_n_front"] == 96 and "KII_mesh" in data and "KIII_mesh" in data
     assert max(abs(v - 1) for v in ext) < STATIC_TOL
@@ -83,4 +86,4 @@ def test_bad_richardson_settings(mesh, contact, message):
 
 def test_coarse_mesh_error_names_the_field():
     with pytest.raises(MeshError, match=r"mesh.richardson_n_front = 96: the coarse mesh: mesh.band_rings"):
-        run.Setting(_case(0.5, 1.0, 256, 96))
+        Setting(_case(0.5, 1.0, 256, 96))

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from bie_mpi.mesh import build_quarter, front_foot, full_from_quarter
-from bie_mpi.sif import FrontStations, even_extrapolate, static_sif, tip_factors
+from bie_mpi.bem.mesh import build_quarter, front_foot, full_from_quarter
+from bie_mpi.results.sif import FrontStations, even_extrapolate, static_sif, tip_factors
 
 NU = 0.25
 # The reference README prints 6 decimals: the rounding is at most 5e-7.

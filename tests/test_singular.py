@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from bie_mpi.singular import fan_rule, polar_rule, polygon_area_centroid, static_integrals, triangle_rule
+from bie_mpi.bem.singular import fan_rule, polar_rule, polygon_area_centroid, static_integrals, triangle_rule
 
 SQRT2 = np.sqrt(2.0)
 TRIANGLE = np.array([[0.0, 0.0], [1.3, 0.2], [0.4, 1.1]])

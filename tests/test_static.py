@@ -9,10 +9,11 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import case as casemod, mesh as meshmod  # noqa: E402
-from bie_mpi.material import Material  # noqa: E402
-from bie_mpi.run import solve_case  # noqa: E402
-from bie_mpi.sif import FrontStations, even_extrapolate, static_sif  # noqa: E402
+from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.bem import mesh as meshmod  # noqa: E402
+from bie_mpi.bem.material import Material  # noqa: E402
+from bie_mpi.app.drivers import solve_case  # noqa: E402
+from bie_mpi.results.sif import FrontStations, even_extrapolate, static_sif  # noqa: E402
 from mpi_util import REPO_ROOT  # noqa: E402
 
 # The speed-accuracy issue's tolerance for K_II(β=0) and K_III(β=90°) in the shipped default

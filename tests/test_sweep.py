@@ -292,7 +292,8 @@ def test_no_contact_curve_on_friction_factorisations_resolves_auto_as_contact():
     """In a sweep with friction values the no-contact curve is solved on the friction task's mesh and
     factorisation of H_1: `auto` then means one mesh (as with contact), so that its recorded case is
     what was solved and merge finds one solver setting; a no-contact-only sweep gets the two meshes."""
-    from bie_mpi import case as casemod, sweep
+    from bie_mpi import config as casemod
+    from bie_mpi import sweep
     base = yaml.safe_load(PENNY.read_text())
     shared = sweep.task_case(base, {}, None, [None, 0.3])
     alone = sweep.task_case(base, {}, None, [None])

@@ -27,9 +27,9 @@ The `-bie_mat_type aij` (MUMPS) route stores the dense matrix sparse and needs m
 The node total is the per-rank peak times the ranks sharing rank 0's node (MPI COMM_TYPE_SHARED),
 compared with MemAvailable from /proc/meminfo.
 """
-import math
-
 import numpy as np
+
+from ..solve.friction import odd_orders
 
 # The static rows shared by the harmonics of a contact run while they are assembled (real: ½ unit).
 STATIC_SHARE = 0.5
@@ -63,17 +63,14 @@ def resolved_harmonics(case, mesh):
     c = case["contact"]
     if c is None:
         return 1
-    k2a = case["load"]["k2a"]
-    orders = np.arange(1, 2 * c["harmonics"], 2)
-    if k2a == 0:
-        return len(orders)
-    h = math.sqrt(float(np.max(mesh.areas)))
-    ppw = 2 * np.pi / (orders * k2a * h)
+    ppw = mesh.points_per_wavelength(odd_orders(c["harmonics"]) * case["load"]["k2a"])
     return int(np.count_nonzero(ppw >= c["min_ppw"]))
 
 
-def estimate(case, mesh, ranks, complex_build=True):
-    """Peak bytes per rank (the worst rank) and what it is made of, as a dict."""
+def estimate(case, mesh, ranks, complex_build=True, free_system=False):
+    """Peak bytes per rank (the worst rank) and what it is made of, as a dict. free_system: H_1 is
+    also factorised unshifted (a sweep task's no-contact curve beside its friction runs), c more
+    units on the first harmonic's group when the contact shift is non-zero."""
     n_el = mesh.n
     unknowns = 2 * n_el
     k_res = resolved_harmonics(case, mesh)
@@ -96,7 +93,8 @@ def estimate(case, mesh, ranks, complex_build=True):
         unit = 16.0 * unknowns ** 2 / p
         blocks = min(k_g, 1) if real_problem else k_g
         static = STATIC_SHARE if (contact and k_g > 1 and not real_problem) else 0.0
-        units = (blocks + k_g * c + 1.0 + (SCALAPACK_WORK if p > 1 else 0.0) + static) if k_g else 0.0
+        free = c if (free_system and contact and shifted_complex and color == 0) else 0.0
+        units = (blocks + k_g * c + free + 1.0 + (SCALAPACK_WORK if p > 1 else 0.0) + static) if k_g else 0.0
         if unit * units > worst:
             worst, worst_kg, worst_p = unit * units, k_g, p
     return {"per_rank": BASE + (CONTACT_BASE if contact else 0.0) + worst, "unknowns": unknowns, "harmonics": k_res,

@@ -104,13 +104,13 @@ class Operator:
         return f
 
     def _static(self, x, cols):
+        """∫ F_static over the columns: (1/4π)[A0 S δ + B0 M] with (A0, B0) = kernels.static_coefficients."""
         S, M11, M12, M22 = singular.static_integrals(x, cols.verts)
-        c = 1.0 / (4 * np.pi * (1 - self.nu))
-        iso = (1 - 2 * self.nu) * S
+        A0, B0 = kernels.static_coefficients(self.nu)
         f = np.empty(S.shape + (2, 2))
-        f[..., 0, 0] = c * (iso + 3 * self.nu * M11)
-        f[..., 1, 1] = c * (iso + 3 * self.nu * M22)
-        f[..., 0, 1] = f[..., 1, 0] = c * 3 * self.nu * M12
+        f[..., 0, 0] = (A0 * S + B0 * M11) / (4 * np.pi)
+        f[..., 1, 1] = (A0 * S + B0 * M22) / (4 * np.pi)
+        f[..., 0, 1] = f[..., 1, 0] = B0 * M12 / (4 * np.pi)
         return f
 
     def _remainder(self, r, weights=None):
@@ -141,8 +141,8 @@ class Operator:
         return out
 
     def points_per_wavelength(self):
-        """Shear wavelengths 2π/k2 per element size √(max area) (∞ when static)."""
-        return np.inf if self.k2a == 0 else 2 * np.pi / (self.k2a * np.sqrt(self.mesh.areas.max()))
+        """Elements per shear wavelength at this frequency (bem.mesh.Mesh.points_per_wavelength)."""
+        return self.mesh.points_per_wavelength(self.k2a)
 
     def impedance(self):
         """High-frequency limit of the operator, H → (μω/(2c2)) ∂/∂(ωt) = i k2a/2 per unit Δu (units μ/a):

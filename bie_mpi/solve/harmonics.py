@@ -16,28 +16,24 @@ import time
 
 import numpy as np
 
-from . import faults
-from .assembly import DenseSystem
+from ..runtime.errors import one_line
+from .conditioning import conditioning_message
+from .dense import DenseSystem
 
 
-def factor_checked(system, order, shift, comm):
+def factor_checked(system, order, comm):
     """Factorise; name the harmonic if LU fails; warn (rank 0 of comm) when the 1-norm condition
-    estimate (faults.cond1_rows: 6 back-substitutions) exceeds faults.ILL_CONDITIONED.
+    estimate (DenseSystem.cond1: 6 back-substitutions) exceeds conditioning.ILL_CONDITIONED.
     The LU alone takes system.lu_seconds (the estimate is not included)."""
     try:
         system.factor()
     except Exception as exc:
-        raise RuntimeError(f"harmonic k = {order}: LU failed: {faults.one_line(exc)}") from None
-    cond = faults.cond1_rows(system.block, system.rows, shift, system.solve, comm)
-    msg = faults.conditioning_message(order, cond)
+        raise RuntimeError(f"harmonic k = {order}: LU failed: {one_line(exc)}") from None
+    cond = system.cond1()
+    msg = conditioning_message(order, cond)
     if msg and comm.rank == 0:
         print(f"bie_mpi: {msg}", file=sys.stderr, flush=True)
     return cond
-
-
-def odd_orders(count):
-    """The retained harmonic orders k = 1, 3, …, 2·count − 1."""
-    return np.arange(1, 2 * count, 2)
 
 
 class ImpedanceSystem:
@@ -92,7 +88,7 @@ class HarmonicSet:
                                rows_from=last[1] if last and last[0] == op.k2a else None)
             last = (op.k2a, sys_)
             t1 = time.perf_counter()
-            self.condition[self.orders[j]] = factor_checked(sys_, self.orders[j], complex(shifts[j]), self.group)
+            self.condition[self.orders[j]] = factor_checked(sys_, self.orders[j], self.group)
             self.timing["assembly"] += t1 - t0
             self.timing["factorisation"] += time.perf_counter() - t1
             self.per_harmonic[self.orders[j]] = {"assembly": t1 - t0, "lu": sys_.lu_seconds, "unknowns": sys_.n,
@@ -103,7 +99,7 @@ class HarmonicSet:
             elif free and j == 0:
                 self.free_system = DenseSystem(self.group, n_el, 2, op.block, real_problem=(op.k2a == 0),
                                                rows_from=sys_)
-                factor_checked(self.free_system, 1, 0.0, self.group)
+                factor_checked(self.free_system, 1, self.group)
             if log and self.group.rank == 0:
                 log(f"harmonic k = {self.orders[j]}: assembled and factorised on group {self.color} "
                     f"({op.points_per_wavelength():.1f} elements per wavelength)")

@@ -59,9 +59,16 @@ class Mesh:
         return len(self.areas)
 
     @property
-    def diameters(self):
-        """Largest vertex distance from the centroid, times two (N,)."""
-        return 2.0 * np.linalg.norm(self.verts - self.centroids[:, None, :], axis=2).max(axis=1)
+    def h(self):
+        """The element size √(max element area) (units a)."""
+        return float(np.sqrt(self.areas.max()))
+
+    def points_per_wavelength(self, k2a):
+        """Elements per shear wavelength 2π/(k2a·h) at wave number k2a (∞ when static); k2a may be an array."""
+        k2a = np.asarray(k2a, dtype=float)
+        with np.errstate(divide="ignore"):
+            ppw = np.where(k2a > 0, 2 * np.pi / (np.where(k2a > 0, k2a, 1.0) * self.h), np.inf)
+        return float(ppw) if ppw.ndim == 0 else ppw
 
 
 def front_point(beta, aspect):

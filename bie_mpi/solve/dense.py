@@ -15,6 +15,8 @@ import time
 import numpy as np
 from petsc4py import PETSc
 
+from . import conditioning
+
 COMPLEX = np.iscomplexobj(np.zeros(1, dtype=PETSc.ScalarType))
 
 
@@ -113,7 +115,7 @@ class DenseSystem:
         """fill(lo, hi) returns the complex rows of elements lo..hi−1 (dof_el per element);
         real_problem: those rows are real (static), so a real PETSc build needs no embedding;
         rows_from: a DenseSystem of the same H on the same ranks whose numpy rows this one shares."""
-        self.comm = comm
+        self.comm, self.shift = comm, shift
         self.embed = (not COMPLEX) and not (real_problem and np.imag(shift) == 0)
         per = dof_el * (2 if self.embed else 1)      # PETSc rows per element
         self.n = n_el * per
@@ -211,6 +213,11 @@ class DenseSystem:
         if self.embed:
             x = x[0::2] + 1j * x[1::2]
         return x.astype(complex)
+
+    def cond1(self):
+        """Lower-bound 1-norm condition estimate of the factorised H + s I (collective; 6 solves):
+        solve.conditioning.cond1_rows on the rows this rank holds."""
+        return conditioning.cond1_rows(self.block, self.rows, self.shift, self.solve, self.comm)
 
     def destroy(self):
         for obj in (self.ksp, getattr(self, "factored", None), self.A, getattr(self, "x", None), getattr(self, "b", None)):

@@ -22,7 +22,7 @@ from functools import lru_cache
 from scipy.linalg import solve_toeplitz
 from scipy.special import ellipe, ellipk
 
-from .mesh import front_foot
+from ..bem.mesh import front_foot
 
 
 # Below this k² = 1 − b²/a², k²/B is taken from its series: B itself cancels to O(k²), losing digits.
@@ -130,3 +130,11 @@ def even_extrapolate(x, y, x0):
     s = (x[order] - x0) ** 2
     v = y[order]
     return (v[0] * s[1] - v[1] * s[0]) / (s[1] - s[0])
+
+
+def at_front(beta, r_ii, r_iii):
+    """(r_ii at β = 0, r_iii at β = 90°) from values at the sorted stations β of the first quadrant:
+    even extrapolation (the SIF ratios are even about both axes of the ellipse)."""
+    first = beta < np.pi / 2
+    return (float(even_extrapolate(beta[first], r_ii[first], 0.0)),
+            float(even_extrapolate(beta[first], r_iii[first], np.pi / 2)))

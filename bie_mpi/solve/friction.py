@@ -39,6 +39,11 @@ ANDERSON_RESTART = 10.0
 G_FLOOR = 1e-3
 
 
+def odd_orders(count):
+    """The retained harmonic orders k = 1, 3, …, 2·count − 1 (only odd ones arise under symmetric friction)."""
+    return np.arange(1, 2 * count, 2)
+
+
 class TimeGrid:
     """Samples θ_j = 2πj/Nt, Nt = 4K, for the odd orders k = 1, 3, …, 2K − 1."""
 

@@ -1,0 +1,122 @@
+"""The solve drivers: one case from the resolved case dict to the HDF5 file.
+
+No contact (seed curve 1): one harmonic; the operator at ω = k2a·c2/a is assembled once (rows
+split over the ranks), factorised once and solved for the uniform shear load; with
+mesh.richardson_n_front the same on a coarser mesh afterwards, and the SIFs extrapolated from both
+(results.richardson).
+Contact (seed §4): the faces pressed by q_n interact by Coulomb friction; odd harmonics
+k = 1, 3, … are each factorised once (solve.harmonics) and rank 0 runs the projection loop
+(solve.friction).
+"""
+import time
+
+import numpy as np
+from petsc4py import PETSc
+
+from ..results import writer
+from ..results.groups import contact_groups, no_contact_groups
+from ..solve import dense, friction
+from ..solve.harmonics import factor_checked
+from .provenance import provenance
+from .setting import Setting
+
+
+class NotConverged(RuntimeError):
+    """The projection loop stopped at max_iter; the last state was written with converged = false."""
+
+
+def log(comm, msg):
+    if comm.rank == 0:
+        print(f"bie_mpi: {msg}", flush=True)
+
+
+def free_solve(st, comm):
+    """Δu (N, 2) of the faces free of each other on st's mesh, and the timing of its phases."""
+    op = st.operator()
+    t0 = time.perf_counter()
+    system = dense.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=(st.k2a == 0))
+    comm.Barrier()
+    t1 = time.perf_counter()
+    log(comm, f"assembled {system.n}x{system.n} in {t1 - t0:.2f} s")
+    cond = factor_checked(system, 1, comm)
+    comm.Barrier()
+    t2 = time.perf_counter()
+    log(comm, f"factorised in {t2 - t1:.2f} s (1-norm condition estimate {cond:.3g})")
+    du = system.solve(op.load(1.0)).reshape(-1, 2)
+    t3 = time.perf_counter()
+    system.destroy()
+    return du, {"assembly": t1 - t0, "factorisation": t2 - t1, "lu": system.lu_seconds,
+                "lu_gflops": dense.lu_flops(system.n) / system.lu_seconds / 1e9,
+                "solve": t3 - t2}
+
+
+def no_contact(st, comm):
+    """(result groups on rank 0, timing): the faces free of each other, one or two meshes."""
+    du, timing = free_solve(st, comm)
+    du_coarse = None
+    if st.coarse is not None:
+        log(comm, f"Richardson extrapolation: coarse mesh n_front = {st.coarse.case['mesh']['n_front']}, "
+                  f"{st.coarse.mesh.n} elements")
+        t0 = time.perf_counter()
+        du_coarse = free_solve(st.coarse, comm)[0]
+        timing["richardson_coarse"] = time.perf_counter() - t0
+    return no_contact_groups(st, du, du_coarse), timing
+
+
+def contact(st, comm):
+    """(result groups on rank 0 / None elsewhere, timing): the friction case."""
+    c = st.case["contact"]
+    g = st.g
+    log(comm, f"contact: g = k_tau q_n / tau = {g:.6g}, {c['harmonics']} odd harmonics "
+              f"(k <= {2 * c['harmonics'] - 1}), step {c['step']:g}, Anderson memory {c['anderson']}")
+    t0 = time.perf_counter()
+    grid, hset = st.contact_set(comm, log=lambda m: print(f"bie_mpi: {m}", flush=True))
+    t1 = time.perf_counter()
+    log(comm, f"projection loop on {grid.nt} time samples per period")
+    state = friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: log(comm, m))
+    t2 = time.perf_counter()
+    timing = {"assembly": hset.timing["assembly"], "factorisation": hset.timing["factorisation"],
+              "setup": t1 - t0, "solve": t2 - t1, "iteration": (t2 - t1) / max(1, state["iterations"] if state else 1)}
+    hset.destroy()
+    if comm.rank != 0:
+        return None, timing
+    groups = contact_groups(st, grid, state, g)
+    energy = groups["energy"][1]
+    log(comm, f"friction loop: {state['iterations']} iterations, residual {state['history'][-1]:.3e}, "
+              f"{'converged' if state['converged'] else 'NOT converged'}; energy in {energy['work_in']:.6g} = "
+              f"dissipated {energy['dissipation']:.6g} + radiated {energy['radiated']:.6g} "
+              f"+ numerical {energy['numerical']:.3g}")
+    return groups, timing
+
+
+def solve_case(case, comm):
+    """Solve one case on `comm`; return the result groups on rank 0 (None elsewhere)."""
+    t_start = time.perf_counter()
+    st = Setting(case)
+    log(comm, f"{st.mesh.n} elements ({st.sv['symmetry']}), {2 * st.mesh.n} complex unknowns per harmonic, "
+              f"k2a = {st.k2a:g}, {comm.size} rank(s), PETSc scalar {np.dtype(PETSc.ScalarType).name}")
+    driver = no_contact if case["contact"] is None else contact
+    groups, timing = driver(st, comm)
+    timing["total"] = time.perf_counter() - t_start
+    if comm.rank != 0:
+        return None
+    groups["timing"] = ({}, timing)
+    a = groups["sif"][1]
+    log(comm, f"K_II/K_st(β=0) = {a['KII_max_over_static_beta0']:.6f}, "
+              f"K_III/K_st(β=90°) = {a['KIII_max_over_static_beta90']:.6f}; total {timing['total']:.2f} s")
+    return groups
+
+
+def run(case, comm):
+    """Solve and write the output file on rank 0; raise NotConverged (every rank) after writing it."""
+    groups = solve_case(case, comm)
+    converged = True
+    if comm.rank == 0:
+        converged = bool(groups.get("convergence", ({}, {"converged": True}))[1]["converged"])
+        writer.write(case["output"]["path"], provenance(case, comm), groups)
+        log(comm, f"wrote {case['output']['path']}")
+    if not comm.bcast(converged, root=0):
+        raise NotConverged(f"the friction loop did not reach contact.tol = {case['contact']['tol']:g} in "
+                           f"contact.max_iter = {case['contact']['max_iter']} iterations; last state written "
+                           f"with converged = false to {case['output']['path']}")
+    return groups

@@ -1,0 +1,100 @@
+"""The problem set-up shared by every driver: material, mesh, front stations, static references.
+
+Internally lengths are in a, tractions in τ, Δu in τa/μ; results.groups scales back to SI units.
+"""
+import numpy as np
+
+from .. import config
+from ..bem import mesh as meshmod
+from ..bem.material import Material
+from ..bem.operator import Operator
+from ..results import richardson
+from ..results.groups import ratio_to_static
+from ..results.sif import FrontStations, at_front, static_sif
+from ..solve import friction
+from ..solve.friction import odd_orders
+from ..solve.harmonics import HarmonicSet
+
+
+class Setting:
+    """What both paths share: material, mesh, front stations and static references (every rank)."""
+
+    def __init__(self, case):
+        self.case = case
+        self.mat = Material.from_case(case["material"])
+        self.a, self.b = case["crack"]["a"], case["crack"]["b"]
+        self.k2a, self.tau = case["load"]["k2a"], case["load"]["tau"]
+        self.sv = case["solver"]
+        self.mesh = meshmod.build(case)
+        self.stations = FrontStations(self.mesh, self.sv["sif_rows"])
+        self.order = np.argsort(self.stations.beta)
+        self.beta = self.stations.beta[self.order]
+        self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
+        self.static_cache = {} if case["contact"] is not None else None
+        self.coarse = self._coarse_setting()
+
+    def _coarse_setting(self):
+        """The Setting of the coarse mesh of the Richardson extrapolation (None when off)."""
+        coarse = config.coarse_case(self.case)
+        if coarse is None:
+            return None
+        try:
+            return Setting(coarse)
+        except meshmod.MeshError as exc:
+            raise meshmod.MeshError(f"mesh.richardson_n_front = {coarse['mesh']['n_front']}: "
+                                    f"the coarse mesh: {exc}") from None
+
+    def release_static(self):
+        """Free the shared static rows once every harmonic is assembled."""
+        if self.static_cache:
+            self.static_cache.clear()
+
+    def contact_set(self, comm, free=False, log=None):
+        """(TimeGrid, HarmonicSet) of the contact case: its odd harmonics assembled and factorised once
+        with the shifts step·λ_k (the static rows they share are freed afterwards)."""
+        c = self.case["contact"]
+        grid = friction.TimeGrid(odd_orders(c["harmonics"]))
+        hset = HarmonicSet(comm, self.operator, self.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"],
+                           log=log, free=free)
+        self.release_static()
+        return grid, hset
+
+    def operator(self, k=1):
+        """The operator at frequency k·ω; with contact the harmonics share their static part."""
+        return Operator(self.mesh, k * self.k2a, self.mat.nu, kernel=self.sv["kernel"],
+                        near_factor=self.sv["near_factor"], static_cache=self.static_cache)
+
+    def sif(self, du):
+        """Complex (K_II, K_III) at the sorted stations from Δu (..., N, 2)."""
+        k_ii, k_iii = self.stations.sif(du, self.mat.nu, self.sv["sif_method"])
+        return k_ii[..., self.order], k_iii[..., self.order]
+
+    def extrapolated(self, k_fine, k_coarse):
+        """(K_II, K_III) at the stations, Richardson-extrapolated from this mesh's and the coarse mesh's."""
+        n_f, n_c = self.case["mesh"]["n_front"], self.coarse.case["mesh"]["n_front"]
+        return tuple(richardson.extrapolate(
+            k_fine[i], richardson.front_interpolate(self.coarse.beta, k_coarse[i], self.beta, self.mesh.quarter, i),
+            n_f, n_c) for i in (0, 1))
+
+    def at_front(self, r_ii, r_iii):
+        """(r_ii at β = 0, r_iii at β = 90°) from values at the sorted stations (results.sif.at_front)."""
+        return at_front(self.beta, r_ii, r_iii)
+
+    def peak_at_front(self, grid, k_hat):
+        """at_front of max over the period |K| / |K_static| from SIF harmonics (K_II, K_III), each (K, M)."""
+        return self.at_front(*(ratio_to_static(grid.peak(grid.to_samples(kh)), s)
+                               for kh, s in zip(k_hat, self.static)))
+
+    @property
+    def g(self):
+        """The friction strength g = kτ q_n / τ of the contact case (config.friction_strength)."""
+        return config.friction_strength(self.case)
+
+    @property
+    def omega(self):
+        """The angular frequency ω = k2a c2 / a [rad/s]."""
+        return self.k2a * self.mat.c2 / self.a
+
+    @property
+    def du_scale(self):
+        return self.tau * self.a / self.mat.mu

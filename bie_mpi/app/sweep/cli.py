@@ -1,0 +1,119 @@
+"""Parameter sweeps from the command line (`python -m bie_mpi.sweep`).
+
+Spec (YAML, see jobs/seed_figs.yaml and app.sweep.spec):
+    base: ../cases/penny.yaml          # a case file (relative to the spec) or an inline mapping
+    vary:                              # dotted case keys → a list or {start, stop, step}
+      crack.b: [1.0, 0.5]
+      load.k2a: {start: 0.0, stop: 6.0, step: 0.1}
+    friction: [null, 0.02, 0.3]        # kτ values; null = no contact (faces free)
+    output: results/seed_figs          # folder of the task files (relative to the spec)
+
+Commands: `list SPEC [--dry-run | --count]`, `task SPEC ID` (under mpirun),
+`run SPEC [--jobs N] [--ranks R] [--tasks IDS]` (local runner), `merge SPEC OUT.h5`.
+"""
+import argparse
+import os
+import sys
+
+from .estimate import estimate
+from .merge import merge
+from .runner import parse_ids, run_all
+from .spec import FRICTION_KEY, SweepError, check_spec, task_case, task_path
+
+
+def _parser():
+    p = argparse.ArgumentParser(prog="python -m bie_mpi.sweep", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    a = sub.add_parser("list", help="print the tasks (with --dry-run: memory and time estimates)")
+    a.add_argument("spec")
+    a.add_argument("--dry-run", action="store_true")
+    a.add_argument("--count", action="store_true", help="print only the number of tasks (for sbatch --array)")
+    a = sub.add_parser("task", help="run one task (under mpirun); skipped when its file exists")
+    a.add_argument("spec")
+    a.add_argument("id", type=int)
+    a = sub.add_parser("run", help="local runner: all unfinished tasks")
+    a.add_argument("spec")
+    a.add_argument("--jobs", type=int, default=1, help="tasks at a time")
+    a.add_argument("--ranks", type=int, default=2, help="MPI ranks per task")
+    a.add_argument("--tasks", help="only these ids, e.g. 0-9,12")
+    a = sub.add_parser("merge", help="gather the task files into one file of curves")
+    a.add_argument("spec")
+    a.add_argument("out")
+    return p
+
+
+def _error(msg):
+    print(f"bie_mpi.sweep: error: {msg}", file=sys.stderr, flush=True)
+
+
+def _list(args, spec, base, folder, todo):
+    if args.count:
+        print(len(todo))
+        return 0
+    frictions = spec[FRICTION_KEY]
+    first = next((f for f in frictions if f is not None), None)
+    total_s = 0.0
+    for t, params in todo:
+        line = f"{t:4d} " + " ".join(f"{k}={v}" for k, v in params.items()) + f"  friction {frictions}"
+        if args.dry_run:
+            mem, sec, n = estimate(task_case(base, params, first, frictions), frictions)
+            total_s += sec
+            line += f"  N={n}  ~{mem / 2 ** 30:.2f} GiB/rank  ~{sec:.0f} s on 2 ranks"
+        done = os.path.exists(task_path(spec, folder, t))
+        print(line + ("  [done]" if done else ""))
+    if args.dry_run:
+        print(f"{len(todo)} tasks, ~{total_s / 3600:.2f} h on 2 ranks in all (estimate)")
+    return 0
+
+
+def _task(args, spec, base, folder, todo, comm):
+    from .tasks import run_task
+    if not 0 <= args.id < len(todo):
+        if comm.rank == 0:
+            _error(f"task {args.id}: must be in 0..{len(todo) - 1}")
+        return 2
+    try:
+        run_task(spec, base, folder, args.id, comm)
+    except Exception as exc:
+        print(f"bie_mpi.sweep: error on rank {comm.rank}: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
+        if comm.size > 1:
+            comm.Abort(1)
+        return 1
+    return 0
+
+
+def _checked(args):
+    """(communicator or None, check_spec's verdict on every rank): rank 0 checks, all ranks follow."""
+    comm = None
+    if args.cmd == "task":
+        import petsc4py
+        petsc4py.init([sys.argv[0]])
+        from mpi4py import MPI
+        comm = MPI.COMM_WORLD
+    verdict = check_spec(args.spec) if comm is None or comm.rank == 0 else None
+    if comm is not None:
+        verdict = comm.bcast(verdict, root=0)
+    return comm, verdict
+
+
+def main(argv=None):
+    args = _parser().parse_args(argv)
+    comm, verdict = _checked(args)
+    if isinstance(verdict, str):
+        if comm is None or comm.rank == 0:
+            _error(verdict)
+        return 2
+    spec, base, folder, todo = verdict
+    try:
+        if args.cmd == "list":
+            return _list(args, spec, base, folder, todo)
+        if args.cmd == "run":
+            only = None if args.tasks is None else set(parse_ids(args.tasks, len(todo)))
+            return run_all(args.spec, spec, folder, args.jobs, args.ranks, only)
+        if args.cmd == "merge":
+            print(f"bie_mpi.sweep: wrote {merge(spec, folder, args.out)}")
+            return 0
+    except SweepError as exc:
+        _error(exc)
+        return 2
+    return _task(args, spec, base, folder, todo, comm)

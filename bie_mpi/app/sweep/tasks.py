@@ -1,0 +1,87 @@
+"""One sweep task: every friction value of the spec on one point of `vary`, sharing the operator.
+
+The harmonics are assembled and factorised once (solve.harmonics.HarmonicSet; H_1 also unshifted
+for the no-contact curve) and the projection loop reruns per kτ; the task file is written atomically.
+"""
+import os
+import time
+
+import yaml
+
+from ... import config
+from ...results import writer
+from ...results.groups import contact_groups, no_contact_groups
+from ...solve import friction as fr
+from ...solve.harmonics import HarmonicSet
+from ..drivers import log, no_contact
+from ..provenance import provenance
+from ..setting import Setting
+from .spec import FRICTION_KEY, label, task_case, task_path, tasks
+
+
+def _factorised(st, frictions, comm):
+    """(TimeGrid or None, HarmonicSet or None): the systems every friction value of the task shares.
+    A two-mesh no-contact task (mesh.richardson_n_front, no contact only) is one case run: None, None."""
+    if st.coarse is not None:
+        return None, None
+    if all(f is None for f in frictions):               # no contact at all: H_1 alone
+        return None, HarmonicSet(comm, st.operator, st.mesh.n, [1], [0.0], 0.0, free=True)
+    return st.contact_set(comm, free=None in frictions)
+
+
+def _solve_one(st, grid, hset, case_f, comm):
+    """Result groups (rank 0) at one friction value of the task, on the shared factorisations."""
+    if hset is None:
+        return no_contact(st, comm)[0]
+    if case_f["contact"] is None:
+        du = hset.solve_free(st.operator().load(1.0))
+        return no_contact_groups(st, du.reshape(-1, 2)) if comm.rank == 0 else None
+    st.case = case_f
+    g = config.friction_strength(case_f)
+    state = fr.solve(hset, grid, st.mesh.n, g, case_f["contact"], comm, lambda m: None)
+    return contact_groups(st, grid, state, g) if comm.rank == 0 else None
+
+
+def _task_groups(res, f, case_f, seconds):
+    """The groups <label>/sif and <label>/convergence of one friction value in the task file."""
+    conv = res.get("convergence", ({}, {"converged": True, "iterations": 0}))[1]
+    groups = {f"{label(f)}/{name}": (res[name][0], dict(res[name][1])) for name in ("sif", "convergence") if name in res}
+    groups[f"{label(f)}/sif"][1].update(converged=bool(conv["converged"]), case=config.dump(case_f), seconds=seconds)
+    return groups, conv["iterations"]
+
+
+def run_task(spec, base, folder, task_id, comm, overwrite=False):
+    """Solve one task (every friction value, shared factorisations) and write its file on rank 0."""
+    path = task_path(spec, folder, task_id)
+    if os.path.exists(path) and not overwrite:
+        log(comm, f"task {task_id}: {path} exists, skipped")
+        return path
+    params = dict(tasks(spec)[task_id][1])
+    frictions = spec[FRICTION_KEY]
+    first = next((f for f in frictions if f is not None), None)
+    case = task_case(base, params, first, frictions)
+    st = Setting(case)
+    t0 = time.perf_counter()
+    grid, hset = _factorised(st, frictions, comm)
+    setup = time.perf_counter() - t0
+    groups = {}
+    for f in frictions:
+        t1 = time.perf_counter()
+        case_f = task_case(base, params, f, frictions)
+        res = _solve_one(st, grid, hset, case_f, comm)
+        if comm.rank == 0:
+            mine, iterations = _task_groups(res, f, case_f, time.perf_counter() - t1)
+            groups.update(mine)
+            sif = res["sif"][1]
+            log(comm, f"task {task_id} {params} {label(f)}: K_II/K_st(0) = {sif['KII_max_over_static_beta0']:.5f}, "
+                      f"K_III/K_st(90) = {sif['KIII_max_over_static_beta90']:.5f}, iterations {iterations}")
+    if hset is not None:
+        hset.destroy()
+    if comm.rank == 0:
+        attrs = provenance(case, comm)
+        attrs.update(task=task_id, params=yaml.safe_dump(params), setup_seconds=setup)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        writer.write(path, attrs, groups)
+        log(comm, f"task {task_id}: wrote {path}")
+    comm.Barrier()
+    return path

@@ -1,0 +1,11 @@
+"""The case: its schema (every key, default and allowed range once), validation with one-line
+messages, case files and overrides, and one case builder for code and tests.
+"""
+from .builder import SILENT, build_case, friction_strength
+from .loading import apply_override, dump, load_case
+from .schema import AUTO, CONTACT, MAX_N_FRONT, REQUIRED, SCHEMA, SEED_MATERIAL, CaseError, default, defaults
+from .validate import auto_coarse, coarse_case, validate
+
+__all__ = ["AUTO", "CONTACT", "MAX_N_FRONT", "REQUIRED", "SCHEMA", "SEED_MATERIAL", "SILENT", "CaseError",
+           "apply_override", "auto_coarse", "build_case", "coarse_case", "default", "defaults", "dump", "friction_strength",
+           "load_case", "validate"]

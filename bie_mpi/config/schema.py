@@ -1,0 +1,111 @@
+"""The case schema: every key, its default and its allowed range in one table (SCHEMA).
+
+A case is YAML with the sections below (SI units). Keys marked REQUIRED have no default: the
+physics of a run must be stated, not assumed. `--set section.key=value` overrides a key after
+the file is read (the value is parsed as YAML). Validation errors are one line naming the key,
+the value and what is allowed; they are raised as CaseError.
+"""
+import shlex
+
+REQUIRED = object()
+AUTO = "auto"
+
+# mesh.richardson_n_front: auto turns the two-mesh extrapolation on without contact from this
+# n_front up, with the coarse mesh at AUTO_COARSE of it (176 for 256: |SIF error| <= 0.24 % for
+# 0 <= k2a <= 6, a/b = 1 and 2, docs/performance.md section 2). Coarser pairs are not asymptotic
+# enough to extrapolate (and with friction no pair is: benchmarks/contact_mesh.py); nor is a coarse
+# mesh too coarse for the band (mesh.min_n_front): then auto is one mesh.
+AUTO_MIN_N_FRONT = 256
+AUTO_COARSE = 11 / 16
+
+# n_front = 4096 is ~356 000 quarter elements, a dense matrix of ~8 TB: far beyond any run this
+# solver is for, and the largest mesh rank 0 still builds in seconds to tens of seconds before the
+# memory check (bie_mpi.memory) can refuse it.
+MAX_N_FRONT = 4096
+
+
+def _shell_words(text):
+    """The words of a PETSc option string (shell quoting), or None if it does not parse."""
+    try:
+        return shlex.split(text)
+    except ValueError:
+        return None
+
+# section -> key -> (default, type, check, allowed-text); one line each.
+SCHEMA = {
+    "material": {
+        "E": (REQUIRED, float, lambda v: v > 0, "a Young's modulus > 0 [Pa]"),
+        "nu": (REQUIRED, float, lambda v: -1.0 < v < 0.5, "a Poisson's ratio in (-1, 0.5)"),
+        "rho": (REQUIRED, float, lambda v: v > 0, "a density > 0 [kg/m^3]"),
+    },
+    "crack": {
+        "a": (REQUIRED, float, lambda v: v > 0, "the semi-axis along x1 > 0 [m]"),
+        "b": (REQUIRED, float, lambda v: v > 0, "the semi-axis along x2, 0 < b <= a [m]"),
+    },
+    "load": {
+        "k2a": (REQUIRED, float, lambda v: 0 <= v <= 50, "shear wave number x a in [0, 50] (0 = static)"),
+        "tau": (1.0, float, lambda v: v > 0, "the shear traction amplitude on the faces > 0 [Pa]"),
+    },
+    "mesh": {
+        "n_front": (256, int, lambda v: 16 <= v <= MAX_N_FRONT and v % 4 == 0,
+                    f"elements along the whole front: a multiple of 4, 16..{MAX_N_FRONT}"),
+        "band_rings": (4, int, lambda v: 2 <= v <= 64, "rings of equal width along the front, 2..64"),
+        "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
+        "front_grading": (1.0, float, lambda v: 0.0 <= v <= 2.0,
+                          "exponent α of the curvature grading of the front pieces (length ∝ κ^−α), 0..2"),
+        "richardson_n_front": (AUTO, int, lambda v: v == 0 or (16 <= v <= MAX_N_FRONT and v % 4 == 0),
+                               "auto, 0 (off) or n_front of a coarser mesh whose SIFs extrapolate the main mesh's: "
+                               "a multiple of 4, 16..mesh.n_front − 4"),
+    },
+    "solver": {
+        "symmetry": ("quarter", str, lambda v: v in ("quarter", "full"), "quarter | full"),
+        "sif_method": ("tip", str, lambda v: v in ("tip", "sqrt", "front"), "tip | sqrt | front"),
+        "sif_rows": (AUTO, int, lambda v: 2 <= v <= 8, "auto or element rows used by the SIF fit, 2..8"),
+        "kernel": ("hybrid", str, lambda v: v in ("hybrid", "series", "closed"), "hybrid | series | closed"),
+        "near_factor": (3.0, float, lambda v: 0 <= v <= 50, "refined quadrature within this many element sizes, 0..50"),
+    },
+    "petsc_options": ("", str, lambda v: _shell_words(v) is not None, "a string of PETSc options (shell quoting)"),
+    "output": {
+        "path": ("results/out.h5", str, lambda v: v.endswith((".h5", ".hdf5")), "a file name ending in .h5"),
+    },
+    # contact: null (faces free of each other) or a mapping with the keys of CONTACT below.
+    "contact": (None, type(None), lambda v: True, "null or a mapping with keys friction, normal_pressure, ..."),
+}
+
+# The contact section when the faces are pressed together and interact by Coulomb friction.
+CONTACT = {
+    "friction": (REQUIRED, float, lambda v: 0 <= v <= 100, "the friction coefficient k_tau in [0, 100]"),
+    "normal_pressure": (REQUIRED, float, lambda v: v > 0, "the constant pressure q_n pressing the faces > 0 [Pa]"),
+    "harmonics": (16, int, lambda v: 1 <= v <= 64, "odd harmonics retained (k = 1, 3, ..., 2n-1), 1..64"),
+    "tol": (1e-8, float, lambda v: 1e-14 <= v <= 1e-2, "constraint residual max|y - q|/g to stop at, 1e-14..1e-2"),
+    "max_iter": (3000, int, lambda v: 1 <= v <= 10 ** 6, "projection iterations at most, 1..1e6"),
+    "step": (1.0, float, lambda v: 1e-4 <= v <= 1e4, "Douglas-Rachford step gamma [mu/a per radian], 1e-4..1e4"),
+    "min_ppw": (10.0, float, lambda v: 0 <= v <= 100, "elements per wavelength below which a harmonic takes the impedance closure, 0..100"),
+    "anderson": (5, int, lambda v: 0 <= v <= 50, "Anderson mixing memory (0 = plain iteration), 0..50"),
+    "report_every": (1, int, lambda v: v >= 1, "print the residual every n-th iteration, >= 1"),
+}
+
+
+class CaseError(ValueError):
+    """A case that cannot run; str() is the one-line message for the user."""
+
+
+# The material of the seed's numerical section (§4), as in cases/*.yaml: benchmarks and tests build
+# their cases on it.
+SEED_MATERIAL = {"E": 200.0e9, "nu": 0.25, "rho": 7800.0}
+
+
+def default(section, key):
+    """The default of one key, read from the table (e.g. default("mesh", "n_front") = 256)."""
+    return (CONTACT if section == "contact" else SCHEMA[section])[key][0]
+
+
+def defaults():
+    """The case with every default filled in (REQUIRED keys left out)."""
+    out = {}
+    for sec, spec in SCHEMA.items():
+        if isinstance(spec, dict):
+            out[sec] = {k: v[0] for k, v in spec.items() if v[0] is not REQUIRED}
+        else:
+            out[sec] = spec[0]
+    return out

@@ -1,0 +1,142 @@
+"""Validation of a parsed case against the schema: one-line CaseError naming the key, the value
+and what is allowed; defaults filled in and `auto` resolved (the two-mesh extrapolation, SIF rows).
+"""
+import difflib
+import math
+
+from ..bem import mesh as meshmod
+from .schema import AUTO, AUTO_COARSE, AUTO_MIN_N_FRONT, CONTACT, REQUIRED, SCHEMA, CaseError
+
+
+def auto_coarse(n_front):
+    """The coarse n_front that mesh.richardson_n_front = auto gives without contact (0 = one mesh)."""
+    return 4 * round(AUTO_COARSE * n_front / 4) if n_front >= AUTO_MIN_N_FRONT else 0
+
+
+def _resolve_auto(case, as_contact):
+    """Replace `auto`: two meshes (coarse auto_coarse) without contact when the coarse mesh admits the
+    band (mesh.min_n_front; else one mesh), the tip fit on 2 rows with two meshes and on 4 with one
+    (each the most accurate in docs/figures/speed_accuracy.png)."""
+    mesh, solver = case["mesh"], case["solver"]
+    if mesh["richardson_n_front"] == AUTO:
+        coarse = 0 if as_contact else auto_coarse(mesh["n_front"])
+        aspect = case["crack"]["b"] / case["crack"]["a"]
+        if coarse and coarse < meshmod.min_n_front(aspect, mesh["band_rings"], mesh["front_ratio"]):
+            coarse = 0
+        mesh["richardson_n_front"] = coarse
+    if solver["sif_rows"] == AUTO:
+        solver["sif_rows"] = 2 if mesh["richardson_n_front"] else min(4, mesh["band_rings"])
+
+
+def coarse_case(case):
+    """The case of the coarse mesh of mesh.richardson_n_front (None when it is 0)."""
+    n_front = case["mesh"]["richardson_n_front"]
+    if not n_front:
+        return None
+    return {**case, "mesh": {**case["mesh"], "n_front": n_front, "richardson_n_front": 0}}
+
+
+def short_repr(value, limit=80):
+    """repr(value) for a one-line message: at most `limit` characters (a huge int has no repr)."""
+    try:
+        text = repr(value)
+    except ValueError:  # int beyond sys.get_int_max_str_digits()
+        return f"<int of {value.bit_length()} bits>"
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def key_name(key):
+    """A section or key name as given (a non-string YAML key shown by its short repr)."""
+    ok = isinstance(key, str) and key.isprintable() and 0 < len(key) <= 80
+    return key if ok else short_repr(key)
+
+
+def _suggest(name, names):
+    if not isinstance(name, str):
+        return ""
+    close = difflib.get_close_matches(name, list(names), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]}?)" if close else ""
+
+
+def _yaml11_float(path, text, allowed):
+    """PyYAML (YAML 1.1) reads `200.0e9` (no exponent sign) as a string: accept such numbers."""
+    try:
+        return float(text)
+    except ValueError:
+        raise CaseError(f"{path} = {text!r}: must be float, {allowed}") from None
+
+
+def _coerce(path, value, typ, check, allowed):
+    if typ is type(None):
+        if value is not None:
+            raise CaseError(f"{path} = {short_repr(value)}: must be {allowed}")
+        return None
+    if typ is float and isinstance(value, str):
+        value = _yaml11_float(path, value, allowed)
+    if typ is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        try:
+            value = float(value)
+        except OverflowError:  # an int beyond the float range
+            raise CaseError(f"{path} = {short_repr(value)}: must be finite, {allowed}") from None
+        if not math.isfinite(value):
+            raise CaseError(f"{path} = {short_repr(value)}: must be finite, {allowed}")
+    elif typ is int and isinstance(value, int) and not isinstance(value, bool):
+        pass
+    elif typ is str and isinstance(value, str):
+        pass
+    else:
+        raise CaseError(f"{path} = {short_repr(value)}: must be {typ.__name__}, {allowed}")
+    if not check(value):
+        raise CaseError(f"{path} = {short_repr(value)}: must be {allowed}")
+    return value
+
+
+def validate(raw, as_contact=False):
+    """Check a parsed case against SCHEMA; return the resolved case (defaults filled in, `auto`
+    replaced). as_contact resolves `auto` as for a contact run although contact is null (the
+    no-contact curve of a sweep task that shares the friction runs' factorisations)."""
+    if not isinstance(raw, dict):
+        raise CaseError(f"case: must be a mapping of sections {sorted(SCHEMA)}, got {type(raw).__name__}")
+    case = {}
+    for sec in raw:
+        if sec not in SCHEMA:
+            raise CaseError(f"{key_name(sec)}: unknown section{_suggest(sec, SCHEMA)}; allowed: {', '.join(SCHEMA)}")
+    for sec, spec in SCHEMA.items():
+        given = raw.get(sec)
+        if sec == "contact" and given is not None:
+            spec = CONTACT
+        elif not isinstance(spec, dict):
+            value = spec[0] if sec not in raw else given
+            case[sec] = _coerce(sec, value, *spec[1:])
+            continue
+        if given is None:
+            given = {}
+        if not isinstance(given, dict):
+            raise CaseError(f"{sec} = {short_repr(given)}: must be a mapping with keys {', '.join(spec)}")
+        for key in given:
+            if key not in spec:
+                raise CaseError(f"{sec}.{key_name(key)}: unknown key{_suggest(key, spec)}; allowed: {', '.join(spec)}")
+        case[sec] = {}
+        for key, (default, typ, check, allowed) in spec.items():
+            if key not in given:
+                if default is REQUIRED:
+                    raise CaseError(f"{sec}.{key}: missing; required, {allowed}")
+                case[sec][key] = default
+            elif default == AUTO and given[key] == AUTO:
+                case[sec][key] = AUTO
+            else:
+                case[sec][key] = _coerce(f"{sec}.{key}", given[key], typ, check, allowed)
+    _resolve_auto(case, as_contact or case["contact"] is not None)
+    rows, rings = case["solver"]["sif_rows"], case["mesh"]["band_rings"]
+    if rows > rings:
+        raise CaseError(f"solver.sif_rows = {rows}: must be <= mesh.band_rings = {rings} (the SIF reads band rows)")
+    coarse = case["mesh"]["richardson_n_front"]
+    if coarse and coarse >= case["mesh"]["n_front"]:
+        raise CaseError(f"mesh.richardson_n_front = {coarse}: must be < mesh.n_front = {case['mesh']['n_front']} "
+                        f"(the coarser of the two meshes), or 0 (off)")
+    if coarse and case["contact"] is not None:
+        raise CaseError(f"mesh.richardson_n_front = {coarse}: only for contact: null (friction runs do not "
+                        f"converge regularly enough in the mesh to extrapolate); use 0")
+    if case["crack"]["b"] > case["crack"]["a"]:
+        raise CaseError(f"crack.b = {case['crack']['b']!r}: must be <= crack.a = {case['crack']['a']!r} (a is the major semi-axis)")
+    return case

@@ -1,0 +1,77 @@
+"""1-norm condition estimates of a factorised system and the one-line report naming its harmonic.
+
+`cond1_dense(a)`: LAPACK ?getrf + ?gecon of a whole matrix (tests and benchmarks);
+`cond1_rows(...)`: a distributed lower bound from a system's rows and solves (solve.dense.DenseSystem.cond1);
+`conditioning_message(...)`: the warning line. docs/reliability.md says where they are called.
+"""
+import numpy as np
+
+# cond1 above this is reported as ill-conditioned: ~1/√eps, where LU loses half the digits
+# (the operators here have cond ~1e2–1e3, docs/reliability.md).
+ILL_CONDITIONED = 1e8
+
+
+def cond1_dense(a):
+    """1-norm condition number estimate of a square matrix (LAPACK ?getrf + ?gecon); inf if singular."""
+    from scipy.linalg import lapack
+    a = np.asarray(a)
+    if a.ndim != 2 or a.shape[0] != a.shape[1]:
+        raise ValueError(f"cond1_dense: need a square matrix, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        return np.inf
+    dtype = np.result_type(a.dtype, np.float64)
+    getrf, gecon = lapack.get_lapack_funcs(("getrf", "gecon"), (a.astype(dtype, copy=False),))
+    anorm = np.abs(a).sum(axis=0).max()
+    lu, piv, info = getrf(a.astype(dtype))
+    if info > 0 or anorm == 0:
+        return np.inf
+    rcond, info = gecon(lu, anorm, norm="1")
+    return np.inf if rcond == 0 else 1.0 / rcond
+
+
+def cond1_rows(block, rows, shift, solve, comm, probes=3, seed=0):
+    """Lower-bound estimate of cond1(S), S = H + shift·I, distributed by rows, after S is factorised.
+
+    block: this rank's rows of H (m, n), global row indices `rows` (m,) (DenseSystem.block and .rows;
+    every row on exactly one rank); solve(rhs) → S⁻¹ rhs for a full vector on every rank
+    (DenseSystem.solve, collective).
+    ‖S‖₁ exactly (column sums, allreduce); ‖S⁻¹‖₁ ≥ max over probes of ‖S⁻¹b‖₁/‖b‖₁ (LINPACK-style
+    probes: random ±1 vectors and the column of the largest column sum), so the result never
+    overstates the condition; a singular S shows as inf or a huge value. Two smooth probes (every
+    unknown 1; every second unknown 1, i.e. one slip component uniform) catch the large action of
+    S⁻¹ on smooth slips (the smallest singular values of the hypersingular operator): without them
+    the estimate was 0.03 × the exact cond1 on a/b = 2 meshes (tests/test_conditioning.py).
+    """
+    from mpi4py import MPI
+    block = np.asarray(block)
+    m, n = block.shape
+    colsum = np.abs(block).sum(axis=0)
+    if shift:
+        diag = block[np.arange(m), rows]
+        colsum[rows] += np.abs(diag + shift) - np.abs(diag)
+    colsum = comm.allreduce(colsum, op=MPI.SUM)
+    s_norm = float(colsum.max())
+    rng = np.random.default_rng(seed)
+    inv_norm = 0.0
+    vectors = [rng.choice([-1.0, 1.0], size=n) for _ in range(probes)]
+    vectors += [np.ones(n), np.tile([1.0, 0.0], n // 2 + 1)[:n]]
+    e = np.zeros(n)
+    e[int(np.argmax(colsum))] = 1.0
+    vectors.append(e)
+    for b in vectors:
+        x = solve(b.astype(complex))
+        if not np.all(np.isfinite(x)):
+            return np.inf
+        inv_norm = max(inv_norm, float(np.abs(x).sum() / np.abs(b).sum()))
+    return s_norm * inv_norm
+
+
+def conditioning_message(order, cond, limit=ILL_CONDITIONED):
+    """One line for an ill-conditioned or singular harmonic, or None when cond <= limit."""
+    if np.isfinite(cond) and cond <= limit:
+        return None
+    what = "singular" if not np.isfinite(cond) else "ill-conditioned"
+    est = "inf" if not np.isfinite(cond) else f"{cond:.3g}"
+    return (f"WARNING: harmonic k = {order}: the factorised operator is {what} (1-norm condition "
+            f"estimate {est} > {limit:.0e}); results for this harmonic lose digits: refine mesh.n_front "
+            f"or check the physics (a k2a at an eigenfrequency of the discrete operator?)")
