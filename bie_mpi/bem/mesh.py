@@ -130,6 +130,19 @@ def min_n_front(aspect, band_rings, front_ratio):
     return int(np.ceil(perimeter(aspect) * front_ratio * band_rings / limit / 4.0)) * 4
 
 
+def _interior_counts(interior_curve, lams, nq, w):
+    """Tangential count per interior ring: halved while its pieces would be shorter than 0.7 w."""
+    probe = np.linspace(0, np.pi / 2, 257)
+    counts, n = [], nq
+    for k in range(len(lams) - 1):
+        pts = interior_curve(0.5 * (lams[k] + lams[k + 1]))(probe)
+        length = np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+        while n > 1 and length / n < 0.7 * w:
+            n = (n + 1) // 2
+        counts.append(n)
+    return counts
+
+
 def build_quarter(aspect, n_front, band_rings, front_ratio, grading=0.0):
     """The quadrant mesh (x1 > 0, x2 > 0) of the crack with b/a = aspect; front pieces graded by
     curvature with exponent `grading` (front_arclength_params), band ring width front_ratio × the
@@ -167,15 +180,7 @@ def build_quarter(aspect, n_front, band_rings, front_ratio, grading=0.0):
 
     n_inner = max(1, int(round((aspect - depth) / w)))
     lams = np.arange(n_inner + 1) / n_inner
-    # Tangential count per interior ring: halve while its pieces would be shorter than 0.7 w.
-    probe = np.linspace(0, np.pi / 2, 257)
-    counts, n = [], nq
-    for k in range(n_inner):
-        pts = interior_curve(0.5 * (lams[k] + lams[k + 1]))(probe)
-        length = np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
-        while n > 1 and length / n < 0.7 * w:
-            n = (n + 1) // 2
-        counts.append(n)
+    counts = _interior_counts(interior_curve, lams, nq, w)
 
     # Rings from the front inward: (curve at its outer side, division).
     curves = [band_curve(k * w) for k in range(band_rings + 1)]

@@ -1,12 +1,6 @@
 """Parameter sweeps from the command line (`python -m bie_mpi.sweep`).
 
-Spec (YAML, see jobs/seed_figs.yaml and app.sweep.spec):
-    base: ../cases/penny.yaml          # a case file (relative to the spec) or an inline mapping
-    vary:                              # dotted case keys → a list or {start, stop, step}
-      crack.b: [1.0, 0.5]
-      load.k2a: {start: 0.0, stop: 6.0, step: 0.1}
-    friction: [null, 0.02, 0.3]        # kτ values; null = no contact (faces free)
-    output: results/seed_figs          # folder of the task files (relative to the spec)
+The spec's keys: app.sweep.spec (and jobs/seed_figs.yaml).
 
 Commands: `list SPEC [--dry-run | --count]`, `task SPEC ID` (under mpirun),
 `run SPEC [--jobs N] [--ranks R] [--tasks IDS]` (local runner), `merge SPEC OUT.h5`.
