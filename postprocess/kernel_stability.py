@@ -45,9 +45,8 @@ import os
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-for _p in (ROOT, os.path.join(ROOT, "tests")):
-    if _p not in sys.path:
-        sys.path.insert(0, _p)
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
 
 import bie_mpi  # noqa: E402,F401  (before numpy: picks the PETSc build and BLAS threads)
 import matplotlib  # noqa: E402
@@ -57,13 +56,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.special import gammaln, logsumexp  # noqa: E402
 
-from bie_mpi.bem.kernels import (N_TERMS, SWITCH, _series_coefficients, dynamic_coefficients,  # noqa: E402
+from bie_mpi.bem.kernels import (N_TERMS, SWITCH, series_coefficients, dynamic_coefficients,  # noqa: E402
                              static_coefficients, wave_ratio)
-from test_kernels import REL_TOL, reference_coefficients  # noqa: E402
+from bie_mpi.bem.kernel_reference import REL_TOL, reference_coefficients  # noqa: E402
 
 # Range of k2 r: the solver's (see the docstring for the bound 200).
 KR_MIN, KR_MAX = 1e-4, 200.0
-# The kernel module's accuracy target (tests/test_kernels.py REL_TOL).
+# The kernel module's accuracy target (bem.kernel_reference.REL_TOL).
 TOL = REL_TOL
 SERIES_TERMS = (5, 10, 20, N_TERMS, 60)
 EPS = np.finfo(float).eps
@@ -106,7 +105,7 @@ def measured(x, nu):
 
 def series_abs_terms(x, gamma, n):
     """|c_n| (k2r)^n of dA and dB for orders n (column) at x (row), by logs (n! overflows past 170)."""
-    a2, a1, b2, b1 = _series_coefficients(n.astype(float), gamma)
+    a2, a1, b2, b1 = series_coefficients(n.astype(float), gamma)
     logx = np.log(x)[:, None]
     base = n * logx - gammaln(n + 1.0)
     g = gamma ** n

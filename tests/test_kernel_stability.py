@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from bie_mpi.bem.kernels import N_TERMS, SWITCH, dynamic_coefficients, wave_ratio
-from test_kernels import REL_TOL, reference_coefficients
+from bie_mpi.bem.kernel_reference import REL_TOL, reference_coefficients
 
 NUS = (0.25, 0.4)
 # The solver's range of k2 r (|r| <= 2a, resolved harmonics: see postprocess/kernel_stability.py).

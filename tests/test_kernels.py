@@ -3,30 +3,15 @@ import mpmath as mp
 import numpy as np
 import pytest
 
+from bie_mpi.bem.kernel_reference import REL_TOL, reference_coefficients
 from bie_mpi.bem.kernels import (SWITCH, dynamic_coefficients, dynamic_remainder, static_coefficients,
-                             static_kernel, wave_ratio)
+                                static_kernel, wave_ratio)
 
 NUS = (0.0, 0.25, 0.45)
-# Target of the module: relative error of dA, dB w.r.t. |dA|, |dB| (hybrid measured <= 2.4e-15).
-REL_TOL = 1e-10
 # Series vs closed form measured <= 4e-14 on [SWITCH/2, 1.5 SWITCH] (closed-form dB worst, ~eps/(k2r)^4).
 SWITCH_TOL = 1e-12
 # Brief's bound; measured agreement ~8e-16 (mpmath.diff at dps 30 is far more accurate than float64).
 DERIV_TOL = 1e-9
-
-
-def reference_coefficients(k2r, nu, dps=50):
-    """(dA, dB) from the closed form in mpmath at dps digits (cancellation costs ~4 log10(1/k2r) digits)."""
-    with mp.workdps(dps):
-        g = mp.sqrt((1 - 2 * mp.mpf(nu)) / (2 * (1 - mp.mpf(nu))))
-        z2 = -1j * mp.mpf(k2r)
-        z1 = g * z2
-        e2, e1 = mp.exp(z2), mp.exp(z1)
-        P = lambda z: z * z - 3 * z + 3
-        Q = lambda z: z ** 3 - 6 * z * z + 15 * z - 15
-        A = 2 * e2 * (1 - z2) + 4 / z2 ** 2 * (e2 * P(z2) - e1 * P(z1))
-        B = -e2 * P(z2) + 4 / z2 ** 2 * (e2 * Q(z2) - e1 * Q(z1))
-        return complex(A - 2 * g * g), complex(B - 3 * (1 - 2 * g * g))
 
 
 def seed_printed_dB(k2r, gamma, n_terms=40):

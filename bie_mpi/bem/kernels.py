@@ -10,7 +10,7 @@ With z2 = -i k2 r, z1 = gamma z2, gamma = c2/c1 = k1/k2:
 
     A = 2 e^{z2}(1 - z2) + (4/z2^2)[e^{z2} P(z2) - e^{z1} P(z1)],            P(z) = z^2 - 3z + 3
     B = -e^{z2} P(z2) + (4/z2^2)[e^{z2} Q(z2) - e^{z1} Q(z1)],   Q(z) = z^3 - 6z^2 + 15z - 15
-      = sum_n z2^n/n! a2_n + z1^n/n! a1_n  (coefficients in _series_coefficients).
+      = sum_n z2^n/n! a2_n + z1^n/n! a1_n  (coefficients in series_coefficients).
 
 Static values A0 = 2 gamma^2 = (1-2nu)/(1-nu), B0 = 3(1 - 2 gamma^2) = 3nu/(1-nu).
 The n = 1 terms vanish, so dA = A - A0 and dB = B - B0 are O((k2 r)^2); the odd n = 3 term
@@ -34,7 +34,7 @@ def static_coefficients(nu):
     return (1.0 - 2.0 * nu) / (1.0 - nu), 3.0 * nu / (1.0 - nu)
 
 
-def _series_coefficients(n, gamma):
+def series_coefficients(n, gamma):
     """Series coefficients (a2, a1 for A; b2, b1 for B) of z2^n/n! and z1^n/n!:
     a2 = -2n(n-1)/(n+2), a1 = -4g^2(n-1)/(n+2), b2 = -(n-1)(n-2)(n-3)/(n+2), b1 = -4g^2(n-1)(n-3)/(n+2)."""
     g2 = gamma * gamma
@@ -67,7 +67,7 @@ def _series(k2r, gamma, n_terms):
 def _series_polynomials(gamma, n_terms):
     """Coefficients of x^(n-2), n = 2 .. n_terms+1, of dA and dB as polynomials in x = k2r."""
     n = np.arange(2, n_terms + 2, dtype=float)
-    a2, a1, b2, b1 = _series_coefficients(n, gamma)
+    a2, a1, b2, b1 = series_coefficients(n, gamma)
     fact = np.cumprod(np.concatenate([[2.0], n[1:]]))  # n!
     phase = (-1j) ** np.arange(2, n_terms + 2) * (1.0 + 0j)
     g = gamma ** n
