@@ -64,10 +64,6 @@ class Operator:
                                                                  SELF_THETA, SELF_R)
         return self._columns
 
-    @property
-    def n_elements(self):
-        return self.mesh.n
-
     def block(self, lo, hi):
         """Complex block for row elements lo..hi−1 against all unknowns: shape (2(hi−lo), 2N).
 

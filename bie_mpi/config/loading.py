@@ -3,6 +3,7 @@ import os
 
 import yaml
 
+from . import strict_yaml
 from .schema import CaseError
 from .validate import key_name, short_repr, validate
 
@@ -14,9 +15,9 @@ def apply_override(raw, item):
     path, text = item.split("=", 1)
     parts = path.strip().split(".")
     try:
-        value = yaml.safe_load(text) if text.strip() else ""
-    except (yaml.YAMLError, RecursionError):
-        raise CaseError(f"--set {short_repr(item)}: value is not valid YAML") from None
+        value = strict_yaml.loads(text) if text.strip() else ""
+    except strict_yaml.StrictYAMLError as exc:
+        raise CaseError(f"--set {short_repr(item)}: value is not valid YAML ({exc})") from None
     if len(parts) == 1:
         raw[parts[0]] = value
     elif len(parts) == 2:
@@ -31,22 +32,22 @@ def apply_override(raw, item):
     return raw
 
 
+def read_yaml(path, what):
+    """The strictly read YAML of a case file or sweep spec (config.strict_yaml); CaseError naming the file."""
+    try:
+        return strict_yaml.load_file(path)
+    except strict_yaml.StrictYAMLError as exc:
+        raise CaseError(f"{what} {short_repr(path)}: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else type(exc).__name__
+        raise CaseError(f"{what} {short_repr(path)}: cannot be read ({why})") from None
+
+
 def load_case(path, overrides=()):
     """Read, override and validate a case file; raise CaseError with a one-line message."""
     if not os.path.isfile(path):
         raise CaseError(f"case file {path!r}: not found")
-    try:
-        with open(path) as fh:
-            raw = yaml.safe_load(fh)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise CaseError(f"case file {path!r}: malformed YAML{where}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else type(exc).__name__
-        raise CaseError(f"case file {path!r}: cannot be read ({why})") from None
-    except RecursionError:
-        raise CaseError(f"case file {path!r}: nested too deeply") from None
+    raw = read_yaml(path, "case file")
     if raw is None:
         raw = {}
     if not isinstance(raw, dict):

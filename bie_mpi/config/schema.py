@@ -11,17 +11,29 @@ REQUIRED = object()
 AUTO = "auto"
 
 # mesh.richardson_n_front: auto turns the two-mesh extrapolation on without contact from this
-# n_front up, with the coarse mesh at AUTO_COARSE of it (176 for 256: |SIF error| <= 0.24 % for
-# 0 <= k2a <= 6, a/b = 1 and 2, docs/performance.md section 2). Coarser pairs are not asymptotic
-# enough to extrapolate (and with friction no pair is: benchmarks/contact_mesh.py); nor is a coarse
-# mesh too coarse for the band (mesh.min_n_front): then auto is one mesh.
+# n_front up, with the coarse mesh at AUTO_COARSE of it (176 for 256; measured: docs/performance.md,
+# "Two-mesh default"). Coarser pairs are not asymptotic enough to extrapolate (and with friction no
+# pair is: benchmarks/contact_mesh.py); nor is a coarse mesh too coarse for the band
+# (bem.mesh.min_n_front): then auto is one mesh.
 AUTO_MIN_N_FRONT = 256
 AUTO_COARSE = 11 / 16
 
 # n_front = 4096 is ~356 000 quarter elements, a dense matrix of ~8 TB: far beyond any run this
 # solver is for, and the largest mesh rank 0 still builds in seconds to tens of seconds before the
-# memory check (bie_mpi.memory) can refuse it.
+# memory check (app.memory) can refuse it.
 MAX_N_FRONT = 4096
+
+
+# Every dimensional input (E, ρ, a, b, τ, q_n) lies in [SI_MIN, SI_MAX]: the outputs are products of
+# at most four of them and their inverses (Δu ~ τa/μ, K ~ τ√a, areas a², ω = k2a √(μ/ρ)/a, t = θ/ω),
+# so every scale stays within 10^±120 and no step can overflow or underflow a double (10^±308),
+# whatever unit system the user chose.
+SI_MIN, SI_MAX = 1e-30, 1e30
+SI_TEXT = f"[{SI_MIN:g}, {SI_MAX:g}]"
+
+
+def _si(v):
+    return SI_MIN <= v <= SI_MAX
 
 
 def _shell_words(text):
@@ -34,17 +46,17 @@ def _shell_words(text):
 # section -> key -> (default, type, check, allowed-text); one line each.
 SCHEMA = {
     "material": {
-        "E": (REQUIRED, float, lambda v: v > 0, "a Young's modulus > 0 [Pa]"),
+        "E": (REQUIRED, float, _si, f"a Young's modulus in {SI_TEXT} [Pa]"),
         "nu": (REQUIRED, float, lambda v: -1.0 < v < 0.5, "a Poisson's ratio in (-1, 0.5)"),
-        "rho": (REQUIRED, float, lambda v: v > 0, "a density > 0 [kg/m^3]"),
+        "rho": (REQUIRED, float, _si, f"a density in {SI_TEXT} [kg/m^3]"),
     },
     "crack": {
-        "a": (REQUIRED, float, lambda v: v > 0, "the semi-axis along x1 > 0 [m]"),
-        "b": (REQUIRED, float, lambda v: v > 0, "the semi-axis along x2, 0 < b <= a [m]"),
+        "a": (REQUIRED, float, _si, f"the semi-axis along x1 in {SI_TEXT} [m]"),
+        "b": (REQUIRED, float, _si, f"the semi-axis along x2 in {SI_TEXT}, b <= a [m]"),
     },
     "load": {
         "k2a": (REQUIRED, float, lambda v: 0 <= v <= 50, "shear wave number x a in [0, 50] (0 = static)"),
-        "tau": (1.0, float, lambda v: v > 0, "the shear traction amplitude on the faces > 0 [Pa]"),
+        "tau": (1.0, float, _si, f"the shear traction amplitude on the faces in {SI_TEXT} [Pa]"),
     },
     "mesh": {
         "n_front": (256, int, lambda v: 16 <= v <= MAX_N_FRONT and v % 4 == 0,
@@ -75,7 +87,7 @@ SCHEMA = {
 # The contact section when the faces are pressed together and interact by Coulomb friction.
 CONTACT = {
     "friction": (REQUIRED, float, lambda v: 0 <= v <= 100, "the friction coefficient k_tau in [0, 100]"),
-    "normal_pressure": (REQUIRED, float, lambda v: v > 0, "the constant pressure q_n pressing the faces > 0 [Pa]"),
+    "normal_pressure": (REQUIRED, float, _si, f"the constant pressure q_n pressing the faces in {SI_TEXT} [Pa]"),
     "harmonics": (16, int, lambda v: 1 <= v <= 64, "odd harmonics retained (k = 1, 3, ..., 2n-1), 1..64"),
     "tol": (1e-8, float, lambda v: 1e-14 <= v <= 1e-2, "constraint residual max|y - q|/g to stop at, 1e-14..1e-2"),
     "max_iter": (3000, int, lambda v: 1 <= v <= 10 ** 6, "projection iterations at most, 1..1e6"),
