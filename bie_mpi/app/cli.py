@@ -21,6 +21,7 @@ import shlex
 import sys
 import time
 
+from ..config.validate import short_repr
 from ..runtime import errors, faults, petsc_options, signals
 
 # Elements per shear wavelength (2π/(k2a·h), h = √(max element area)/a) below which the mesh does
@@ -50,6 +51,18 @@ def _mesh_warning(case, mesh):
             f"resolved: raise mesh.n_front (the run continues)")
 
 
+def _options_problem(options):
+    """One line when an -options_file / -options_file_yaml named in the options cannot be read, else None
+    (PETSc would print its own multi-line error at start-up)."""
+    for flag, path in zip(options, options[1:] + [None]):
+        if flag in ("-options_file", "-options_file_yaml"):
+            if path is None:
+                return f"PETSc option {flag}: needs a file name"
+            if not os.path.isfile(path) or not os.access(path, os.R_OK):
+                return f"PETSc option {flag} {short_repr(path)}: no such readable file"
+    return None
+
+
 def _check(args, comm):
     """((case, None, warnings), mesh) or ((None, one-line message, []), None) — run on rank 0 only."""
     from .. import config
@@ -61,7 +74,8 @@ def _check(args, comm):
         mesh = meshmod.build(case)
     except (config.CaseError, meshmod.MeshError) as exc:
         return (None, str(exc), []), None
-    problem = writer.check_writable(case["output"]["path"], args.overwrite)
+    problem = (_options_problem(shlex.split(case["petsc_options"]) + args.petsc_args)
+               or writer.check_writable(case["output"]["path"], args.overwrite))
     if problem:
         return (None, problem, []), None
     notes = [w for w in (_mesh_warning(case, mesh),) if w]
@@ -119,13 +133,22 @@ def _parse(argv):
     parser.add_argument("--allow-memory", action="store_true",
                         help="run even when the memory estimate exceeds the available memory")
     args, petsc_args = parser.parse_known_args(argv)
-    return args, [a for a in petsc_args if a != "--"]
+    args.petsc_args = [a for a in petsc_args if a != "--"]
+    return args, args.petsc_args
 
 
 def _start(case, mesh, comm, ranks_on_node, petsc_args, allow):
     """Initialise PETSc with the case's and the command line's options; 2 when memory refuses, else None."""
     import petsc4py
-    petsc4py.init([sys.argv[0]] + shlex.split(case["petsc_options"]) + petsc_args)
+    options = shlex.split(case["petsc_options"]) + petsc_args
+    try:
+        petsc4py.init([sys.argv[0]] + options)
+        from petsc4py import PETSc  # noqa: F401  (the options are read here)
+    except Exception as exc:  # every rank reads the same options and fails alike
+        if comm.rank == 0:
+            _error(f"PETSc options {short_repr(' '.join(options))}: PETSc did not start "
+                   f"({errors.one_line(exc)}); check them (an -options_file that does not exist?)")
+        return 2
     info, refusal = _memory(case, mesh, comm, ranks_on_node, allow) if comm.rank == 0 else (None, None)
     refusal = comm.bcast(refusal, root=0)
     if refusal:
@@ -139,6 +162,7 @@ def _start(case, mesh, comm, ranks_on_node, petsc_args, allow):
 
 def _solve(case, comm):
     """Run the case; exit status 0, 3 (not converged) or 1 (every rank taken down)."""
+    from ..solve.dense import SolveError
     from .drivers import NotConverged, run
     try:
         faults.inject(comm)
@@ -147,6 +171,10 @@ def _solve(case, comm):
         if comm.rank == 0:
             _error(exc)
         return 3
+    except SolveError as exc:  # raised on every rank alike, before any file was written
+        if comm.rank == 0:
+            _error(f"{exc}; no output written")
+        return 1
     except Exception as exc:  # one line, then take every rank down: a lone failing rank must not hang the rest
         print(f"bie_mpi: error on rank {comm.rank}: {errors.one_line(exc)}", file=sys.stderr, flush=True)
         if comm.size > 1:

@@ -42,7 +42,7 @@ def free_solve(st, comm):
     comm.Barrier()
     t2 = time.perf_counter()
     log(comm, f"factorised in {t2 - t1:.2f} s (1-norm condition estimate {cond:.3g})")
-    du = system.solve(op.load(1.0)).reshape(-1, 2)
+    du = system.solve_checked(op.load(1.0))[0].reshape(-1, 2)
     t3 = time.perf_counter()
     system.destroy()
     return du, {"assembly": t1 - t0, "factorisation": t2 - t1, "lu": system.lu_seconds,

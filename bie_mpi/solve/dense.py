@@ -18,6 +18,15 @@ from petsc4py import PETSc
 from . import conditioning
 
 COMPLEX = np.iscomplexobj(np.zeros(1, dtype=PETSc.ScalarType))
+# Largest relative residual ‖(H + sI)x − b‖₂/‖b‖₂ a checked solve may leave. The LU is backward
+# stable: its residual is ~n·ε·‖S‖‖x‖/‖b‖, 1e-15..1e-13 here (docs/reliability.md, "Every solve
+# checked"); an inexact solve that PETSc options put in its place (another preconditioner, a
+# Krylov method stopped at -ksp_rtol 1e-5 or -ksp_max_it) leaves 1e-6..1e-1 and is refused.
+SOLVE_RTOL = 1e-9
+
+
+class SolveError(RuntimeError):
+    """A linear solve failed or left a residual above SOLVE_RTOL; raised alike on every rank of the system."""
 
 
 def element_range(n_el, comm):
@@ -207,7 +216,8 @@ class DenseSystem:
         self.ksp.solve(self.b, self.x)
         reason = self.ksp.getConvergedReason()
         if reason < 0:
-            raise RuntimeError(f"PETSc KSP failed to solve (reason {reason})")
+            raise SolveError(f"PETSc KSP failed to solve (converged reason {reason}, "
+                             f"{self.ksp.getType()}/{self.ksp.getPC().getType()}): check the -ksp_* / -pc_* options")
         parts = self.comm.allgather(self.x.getArray().copy())
         x = np.concatenate(parts)
         if self.embed:
@@ -218,6 +228,20 @@ class DenseSystem:
         """Lower-bound 1-norm condition estimate of the factorised H + s I (collective; 6 solves):
         solve.conditioning.cond1_rows on the rows this rank holds."""
         return conditioning.cond1_rows(self.block, self.rows, self.shift, self.solve, self.comm)
+
+    def solve_checked(self, rhs):
+        """(x, H x) for a right-hand side given in full on every rank, with the residual checked:
+        SolveError (on every rank alike: the vectors are whole on each) above SOLVE_RTOL."""
+        rhs = np.asarray(rhs)
+        x = self.solve(rhs)
+        hx = self.multiply(x)
+        norm = np.linalg.norm(rhs)
+        res = np.linalg.norm(hx + self.shift * x - rhs) / norm if norm else np.linalg.norm(hx + self.shift * x)
+        if not res <= SOLVE_RTOL:
+            raise SolveError(f"linear solve residual ||Sx - b||/||b|| = {res:.2e} > {SOLVE_RTOL:g} "
+                             f"({self.ksp.getType()}/{self.ksp.getPC().getType()}): the PETSc options replace the "
+                             f"direct LU by an inexact solve; remove them (or tighten -ksp_rtol)")
+        return x, hx
 
     def destroy(self):
         for obj in (self.ksp, getattr(self, "factored", None), self.A, getattr(self, "x", None), getattr(self, "b", None)):

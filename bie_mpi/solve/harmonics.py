@@ -18,7 +18,7 @@ import numpy as np
 
 from ..runtime.errors import one_line
 from .conditioning import conditioning_message
-from .dense import DenseSystem
+from .dense import DenseSystem, SolveError
 
 
 def factor_checked(system, order, comm):
@@ -78,7 +78,7 @@ class HarmonicSet:
         if free and 0 not in self.resolved:
             raise ValueError("the first harmonic is not resolved by the mesh: no no-contact solution")
         self.timing = {"assembly": 0.0, "factorisation": 0.0}
-        self.per_harmonic = {}  # order → {"assembly", "lu", "unknowns"} on this group (bench.py)
+        self.per_harmonic = {}  # order → {"assembly", "lu", "unknowns"} on this group (benchmarks/machine.py, benchmarks/savings.py)
         self.condition = {}
         last = None  # (k2a, system): only k2a = 0 repeats an operator, and its harmonics share the rows
         for j in self.mine:
@@ -113,10 +113,14 @@ class HarmonicSet:
 
         Back-substitutions and products only: nothing is assembled or factorised here."""
         rhs = self.comm.bcast(rhs, root=0)
-        part = {}
+        part, error = {}, None
         for j, sys_ in self.systems.items():
-            y = sys_.solve(rhs[j])
-            part[j] = (y, sys_.multiply(y))
+            try:
+                part[j] = sys_.solve_checked(rhs[j])
+            except SolveError as exc:
+                error = f"harmonic k = {self.orders[j]}: {exc}"
+                break
+        self._raise_on_all(error)
         parts = self.comm.gather(part if self.group.rank == 0 else {}, root=0)
         if self.comm.rank != 0:
             return None, None
@@ -133,9 +137,21 @@ class HarmonicSet:
     def solve_free(self, rhs):
         """H_1⁻¹ rhs (no contact) for rhs (2N,) given on rank 0; the solution on rank 0 (collective)."""
         rhs = self.comm.bcast(rhs, root=0)
-        y = self.free_system.solve(rhs) if self.free_system is not None else None
+        y, error = None, None
+        if self.free_system is not None:
+            try:
+                y = self.free_system.solve_checked(rhs)[0]
+            except SolveError as exc:
+                error = f"no-contact solve: {exc}"
+        self._raise_on_all(error)
         parts = self.comm.gather(y if self.group.rank == 0 else None, root=0)
         return next((p for p in parts if p is not None), None) if self.comm.rank == 0 else None
+
+    def _raise_on_all(self, error):
+        """Raise SolveError on every rank when a solve failed on any group's ranks (no rank left waiting)."""
+        errors = [e for e in self.comm.allgather(error) if e]
+        if errors:
+            raise SolveError(errors[0])
 
     def destroy(self):
         for s in {id(s): s for s in list(self.systems.values()) + [self.free_system] if s is not None}.values():
