@@ -4,4 +4,8 @@ import sys
 from bie_mpi.app.sweep.cli import main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except BrokenPipeError:  # `list | head`: the reader has gone, nothing to report
+        sys.stderr.close()
+        sys.exit(0)

@@ -6,13 +6,23 @@ Commands: `list SPEC [--dry-run | --count]`, `task SPEC ID` (under mpirun),
 `run SPEC [--jobs N] [--ranks R] [--tasks IDS]` (local runner), `merge SPEC OUT.h5`.
 """
 import argparse
-import os
 import sys
 
 from .estimate import estimate
 from .merge import merge
 from .runner import parse_ids, run_all
-from .spec import FRICTION_KEY, SweepError, check_spec, task_case, task_path
+from .spec import FRICTION_KEY, SweepError, check_spec, spec_case
+from .status import task_state
+
+
+def _positive(text):
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 1 <= value <= 4096:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be a whole number in 1..4096")
+    return value
 
 
 def _parser():
@@ -22,17 +32,20 @@ def _parser():
     a.add_argument("spec")
     a.add_argument("--dry-run", action="store_true")
     a.add_argument("--count", action="store_true", help="print only the number of tasks (for sbatch --array)")
-    a = sub.add_parser("task", help="run one task (under mpirun); skipped when its file exists")
+    a = sub.add_parser("task", help="run one task (under mpirun); skipped when its file is up to date")
     a.add_argument("spec")
     a.add_argument("id", type=int)
-    a = sub.add_parser("run", help="local runner: all unfinished tasks")
+    a.add_argument("--force", action="store_true", help="recompute even when the file is up to date")
+    a = sub.add_parser("run", help="local runner: every task not up to date (missing, stale, unreadable)")
     a.add_argument("spec")
-    a.add_argument("--jobs", type=int, default=1, help="tasks at a time")
-    a.add_argument("--ranks", type=int, default=2, help="MPI ranks per task")
+    a.add_argument("--jobs", type=_positive, default=1, help="tasks at a time, >= 1")
+    a.add_argument("--ranks", type=_positive, default=2, help="MPI ranks per task, >= 1")
     a.add_argument("--tasks", help="only these ids, e.g. 0-9,12")
+    a.add_argument("--force", action="store_true", help="recompute the selected tasks even when up to date")
     a = sub.add_parser("merge", help="gather the task files into one file of curves")
     a.add_argument("spec")
     a.add_argument("out")
+    a.add_argument("--overwrite", action="store_true", help="replace an existing merged file")
     return p
 
 
@@ -50,11 +63,11 @@ def _list(args, spec, base, folder, todo):
     for t, params in todo:
         line = f"{t:4d} " + " ".join(f"{k}={v}" for k, v in params.items()) + f"  friction {frictions}"
         if args.dry_run:
-            mem, sec, n = estimate(task_case(base, params, first, frictions), frictions)
+            mem, sec, n = estimate(spec_case(spec, base, params, first), frictions)
             total_s += sec
             line += f"  N={n}  ~{mem / 2 ** 30:.2f} GiB/rank  ~{sec:.0f} s on 2 ranks"
-        done = os.path.exists(task_path(spec, folder, t))
-        print(line + ("  [done]" if done else ""))
+        state, why = task_state(spec, base, folder, params)
+        print(line + {"done": "  [done]", "missing": ""}.get(state, f"  [{state}: {why}]"))
     if args.dry_run:
         print(f"{len(todo)} tasks, ~{total_s / 3600:.2f} h on 2 ranks in all (estimate)")
     return 0
@@ -67,7 +80,7 @@ def _task(args, spec, base, folder, todo, comm):
             _error(f"task {args.id}: must be in 0..{len(todo) - 1}")
         return 2
     try:
-        run_task(spec, base, folder, args.id, comm)
+        run_task(spec, base, folder, args.id, comm, force=args.force)
     except Exception as exc:
         print(f"bie_mpi.sweep: error on rank {comm.rank}: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
         if comm.size > 1:
@@ -103,9 +116,9 @@ def main(argv=None):
             return _list(args, spec, base, folder, todo)
         if args.cmd == "run":
             only = None if args.tasks is None else set(parse_ids(args.tasks, len(todo)))
-            return run_all(args.spec, spec, folder, args.jobs, args.ranks, only)
+            return run_all(args.spec, spec, base, folder, args.jobs, args.ranks, only, force=args.force)
         if args.cmd == "merge":
-            print(f"bie_mpi.sweep: wrote {merge(spec, folder, args.out)}")
+            print(f"bie_mpi.sweep: wrote {merge(spec, base, folder, args.out, overwrite=args.overwrite)}")
             return 0
     except SweepError as exc:
         _error(exc)

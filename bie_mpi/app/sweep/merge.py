@@ -1,63 +1,107 @@
-"""Gather a sweep's task files into curves; refuse tasks computed with other settings."""
+"""Gather a sweep's task files into curves over load.k2a; refuse what is not what the spec asks.
+
+Every task must be `done` (app.sweep.status: its recorded cases are what the spec resolves now), or
+merge refuses naming the task, its file and the first differing key. Layout of the merged file:
+root attrs `spec` (the spec as read), `base_case` (the resolved case of the first task at its first
+friction value: every key, contact included) and `settings` (kept for older readers: the same
+without the varied keys); one group per curve `/curves/a_over_b=X[/key=value...]/<label>` with
+datasets k2a, KII_over_static_beta0, KIII_over_static_beta90, task, converged and attrs b_over_a,
+`case` (the curve's first task's resolved case) and `differs` (YAML: the dotted keys where that case
+differs from base_case, other than load.k2a). A varied key other than load.k2a, crack.a, crack.b with
+more than one value adds a `key=value` level to the curve's path.
+"""
 import os
 
 import numpy as np
 import yaml
 
+from ... import config
 from ...results import writer
-from .spec import SWEPT, SweepError, task_path, tasks
+from .spec import FRICTION_KEY, SweepError, label, spec_case, task_path, tasks
+from .status import DONE, MISSING, task_state
+
+# Varied keys that are the curve's abscissa or its shape (its a/b level), not a level of their own.
+AXES = ("load.k2a", "crack.a", "crack.b")
 
 
-def settings_signature(case_text, core=False):
-    """The resolved case without the swept keys (and without `contact` when core): what must agree."""
-    case = yaml.safe_load(case_text)
-    for key in SWEPT:
-        sec, k = key.split(".")
-        if isinstance(case.get(sec), dict):
-            case[sec].pop(k, None)
-    if core:
-        case.pop("contact", None)
-    return yaml.safe_dump(case, sort_keys=True)
-
-
-def merge(spec, folder, out):
-    """Gather the task files into /curves/a_over_b=X/<label>/{k2a, KII_..., KIII_...}; refuse mixed settings."""
-    import h5py
-    curves, by_label, core, missing = {}, {}, None, []
-    for task_id, _ in tasks(spec):
-        path = task_path(spec, folder, task_id)
-        if not os.path.exists(path):
-            missing.append(task_id)
-            continue
-        with h5py.File(path, "r") as f:
-            for name in f:
-                a = f[name]["sif"].attrs
-                case = yaml.safe_load(a["case"])
-                full, bare = settings_signature(a["case"]), settings_signature(a["case"], core=True)
-                if name in by_label and by_label[name][0] != full:
-                    _refuse(by_label[name], (full, path))
-                if core is not None and core[0] != bare:
-                    _refuse(core, (bare, path))
-                by_label.setdefault(name, (full, path))
-                core = core or (bare, path)
-                key = (case["crack"]["b"] / case["crack"]["a"], name)
-                curves.setdefault(key, []).append((case["load"]["k2a"], a["KII_max_over_static_beta0"],
-                                                   a["KIII_max_over_static_beta90"], task_id, bool(a["converged"])))
-    if missing:
-        raise SweepError(f"merge: tasks {missing[:10]}{'...' if len(missing) > 10 else ''} have no output yet")
-    groups = {}
-    for (aspect, name), rows in sorted(curves.items()):
-        rows.sort()
-        arr = np.array([r[:3] for r in rows], dtype=float)
-        groups[f"curves/a_over_b={1 / aspect:g}/{name}"] = (
-            {"k2a": arr[:, 0], "KII_over_static_beta0": arr[:, 1], "KIII_over_static_beta90": arr[:, 2],
-             "task": np.array([r[3] for r in rows]), "converged": np.array([r[4] for r in rows])},
-            {"b_over_a": aspect})
-    writer.write(out, {"spec": yaml.safe_dump(spec), "settings": core[0] if core else ""}, groups)
+def _flat(case, prefix=""):
+    out = {}
+    for k, v in case.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
     return out
 
 
-def _refuse(a, b):
-    la, lb = a[0].splitlines(), b[0].splitlines()
-    diff = next((x for x, y in zip(la, lb) if x != y), "(length)")
-    raise SweepError(f"merge: {b[1]} was computed with other settings than {a[1]} (first difference: {diff.strip()})")
+def _levels(spec):
+    """The varied keys that make curve levels: not an axis, more than one value."""
+    from .spec import values
+    return [k for k, v in spec["vary"].items() if k not in AXES and len(values(k, v)) > 1]
+
+
+def _refuse_unfinished(spec, base, folder, todo):
+    problems = []
+    for task_id, params in todo:
+        state, why = task_state(spec, base, folder, params)
+        if state != DONE:
+            problems.append((task_id, state, why))
+    missing = [t for t, s, _ in problems if s == MISSING]
+    other = [(t, s, w) for t, s, w in problems if s != MISSING]
+    if other:
+        t, s, why = other[0]
+        more = f" (and {len(other) - 1} more)" if len(other) > 1 else ""
+        raise SweepError(f"merge: task {t} is {s}{more}: {why}; `sweep run` recomputes it")
+    if missing:
+        raise SweepError(f"merge: tasks {missing[:10]}{'...' if len(missing) > 10 else ''} have no output yet")
+
+
+def _check_out(spec, folder, out, overwrite):
+    out_abs = os.path.abspath(out)
+    tasks_dir = os.path.abspath(os.path.join(folder, spec["output"]))
+    if os.path.commonpath([out_abs, tasks_dir]) == tasks_dir:
+        raise SweepError(f"merge: {out}: inside the task folder {tasks_dir}; write the merged file elsewhere")
+    if os.path.exists(out) and not overwrite:
+        raise SweepError(f"merge: {out}: exists; pass --overwrite to replace it")
+
+
+def merge(spec, base, folder, out, overwrite=False):
+    """Write the curves of a finished sweep to `out` (layout in the module docstring); SweepError otherwise."""
+    import h5py
+    _check_out(spec, folder, out, overwrite)
+    todo = tasks(spec)
+    _refuse_unfinished(spec, base, folder, todo)
+    levels = _levels(spec)
+    first = next((f for f in spec[FRICTION_KEY] if f is not None), None)
+    base_case = spec_case(spec, base, todo[0][1], first) if todo else None
+    curves = {}
+    for task_id, params in todo:
+        with h5py.File(task_path(spec, folder, params), "r") as f:
+            for friction in spec[FRICTION_KEY]:
+                name = label(friction)
+                a = f[f"{name}/sif"].attrs
+                case = spec_case(spec, base, params, friction)
+                path = f"curves/a_over_b={case['crack']['a'] / case['crack']['b']:g}/" + "".join(
+                    f"{k}={params[k]}/" for k in levels) + name
+                curve = curves.setdefault(path, {"case": case, "rows": []})
+                curve["rows"].append((case["load"]["k2a"], a["KII_max_over_static_beta0"],
+                                      a["KIII_max_over_static_beta90"], task_id, bool(a["converged"])))
+    groups = {path: _curve_group(c, base_case) for path, c in sorted(curves.items())}
+    settings = _flat(base_case) if base_case else {}
+    for key in list(spec["vary"]) + ["contact.friction"]:
+        settings.pop(key, None)
+    writer.write(out, {"spec": yaml.safe_dump(spec), "base_case": config.dump(base_case) if base_case else "",
+                       "settings": yaml.safe_dump(settings, sort_keys=True)}, groups)
+    return out
+
+
+def _curve_group(curve, base_case):
+    rows = sorted(curve["rows"])
+    arr = np.array([r[:3] for r in rows], dtype=float)
+    case = curve["case"]
+    base, mine = _flat(base_case), _flat(case)
+    differs = {k: mine.get(k) for k in sorted(set(base) | set(mine)) if k != "load.k2a" and base.get(k) != mine.get(k)}
+    return ({"k2a": arr[:, 0], "KII_over_static_beta0": arr[:, 1], "KIII_over_static_beta90": arr[:, 2],
+             "task": np.array([r[3] for r in rows]), "converged": np.array([r[4] for r in rows])},
+            {"b_over_a": case["crack"]["b"] / case["crack"]["a"], "case": config.dump(case),
+             "differs": yaml.safe_dump(differs, sort_keys=True)})

@@ -11,22 +11,37 @@ Spec (YAML, see jobs/seed_figs.yaml):
 Grouping: a task is one point of the product of `vary`; it runs *every* friction value, because
 they share the operator (same mesh, material and frequency): the harmonics are assembled and
 factorised once (solve.harmonics.HarmonicSet, H_1 also unshifted for the no-contact run) and the
-projection loop reruns per kτ. Each task writes `task_NNNN.h5` atomically (results.writer.write): a task
-whose file exists is finished and is skipped, so a killed sweep resumes where it stopped.
+projection loop reruns per kτ. Each task writes its file atomically (results.writer.write), named by
+its varied values (task_name: inserting a value does not rename the others); it records the resolved
+case of every friction value, and a task counts as finished only when that record is what the spec
+asks now (app.sweep.status): a changed spec recomputes what changed, and a killed sweep resumes.
+`contact:` sets the contact keys of the friction runs (normal_pressure is required with friction
+values, as in a case file); `vary` takes any section.key of the case but contact.friction (that is
+`friction:`) and output.path.
 """
 import copy
+import hashlib
 import itertools
 import os
+import re
 
 import numpy as np
 import yaml
 
 from ... import config
 from ...bem import mesh as meshmod
+from ...config.loading import read_yaml
+from ...config.validate import short_repr
 
 FRICTION_KEY = "friction"
-# Keys a merge may find different between tasks: the swept ones. Anything else must agree.
-SWEPT = ("load.k2a", "crack.b", "crack.a", "contact.friction", "output.path")
+SPEC_KEYS = ("base", "vary", FRICTION_KEY, "contact", "output")
+# Varied keys a spec may not name: the friction has its own list, the output is the task's.
+NOT_VARIED = {"contact.friction": "list the values under friction:", "output.path": "the task files are named by the sweep"}
+# The most values one vary entry and the most tasks a spec may give (the seed sweep has 122 tasks).
+MAX_VALUES = 10_000
+MAX_TASKS = 100_000
+# A task name longer than this becomes a hash of the varied values.
+MAX_NAME = 160
 
 
 class SweepError(ValueError):
@@ -34,65 +49,92 @@ class SweepError(ValueError):
 
 
 def values(key, spec):
+    """The values of one vary entry: a list, or {start, stop, step} (rounded to 12 digits)."""
     if isinstance(spec, list):
         if not spec:
             raise SweepError(f"vary.{key}: empty list")
+        if len(spec) > MAX_VALUES:
+            raise SweepError(f"vary.{key}: {len(spec)} values; at most {MAX_VALUES}")
+        if len(set(map(repr, spec))) != len(spec):
+            raise SweepError(f"vary.{key}: repeated value")
         return spec
     if isinstance(spec, dict) and set(spec) == {"start", "stop", "step"}:
         try:
             start, stop, step = (float(spec[k]) for k in ("start", "stop", "step"))
-        except (TypeError, ValueError):
-            raise SweepError(f"vary.{key} = {spec}: start, stop and step must be numbers") from None
-        if step <= 0 or stop < start:
-            raise SweepError(f"vary.{key} = {spec}: need step > 0 and stop >= start")
-        n = int(np.floor((stop - start) / step + 1e-9)) + 1
-        return [round(start + i * step, 12) for i in range(n)]
-    raise SweepError(f"vary.{key} = {spec!r}: must be a list or {{start, stop, step}}")
+        except (TypeError, ValueError, OverflowError):
+            raise SweepError(f"vary.{key}: start, stop and step must be numbers") from None
+        if not (np.isfinite([start, stop, step]).all() and step > 0 and stop >= start):
+            raise SweepError(f"vary.{key}: need finite numbers with step > 0 and stop >= start")
+        count = np.floor((stop - start) / step + 1e-9) + 1
+        if count > MAX_VALUES:
+            raise SweepError(f"vary.{key}: {count:.3g} values from start, stop, step; at most {MAX_VALUES}")
+        return [round(start + i * step, 12) for i in range(int(count))]
+    raise SweepError(f"vary.{key}: must be a list or {{start, stop, step}}")
+
+
+def _read(path, what):
+    try:
+        return read_yaml(path, what)
+    except config.CaseError as exc:
+        raise SweepError(str(exc)) from None
+
+
+def _base(spec, folder):
+    base = spec["base"]
+    if isinstance(base, str):
+        path = os.path.join(folder, base)
+        if not os.path.isfile(path):
+            raise SweepError(f"sweep spec: base = {short_repr(base)}: case file not found "
+                             f"(relative to {folder})")
+        base = _read(path, "sweep spec: base case file")
+    if not isinstance(base, dict):
+        raise SweepError("sweep spec: base must be a case file name or a case mapping")
+    return base
+
+
+def _check_vary(vary):
+    if not isinstance(vary, dict):
+        raise SweepError("sweep spec: vary: must be a mapping of section.key to values")
+    for key in vary:
+        if not isinstance(key, str) or len(key.split(".")) != 2:
+            raise SweepError(f"sweep spec: vary key {short_repr(key)}: must be section.key "
+                             f"(e.g. load.k2a)")
+        if key in NOT_VARIED:
+            raise SweepError(f"sweep spec: vary.{key}: cannot be varied ({NOT_VARIED[key]})")
+
+
+def _check_frictions(frictions):
+    if not isinstance(frictions, list) or not frictions or any(
+            f is not None and (isinstance(f, bool) or not isinstance(f, (int, float)) or f < 0) for f in frictions):
+        raise SweepError("sweep spec: friction: must be a non-empty list of k_tau >= 0 or null")
+    if len(set(frictions)) != len(frictions):
+        raise SweepError(f"sweep spec: friction = {frictions!r}: repeated value")
 
 
 def load_spec(path):
-    """(spec dict, base raw case, folder of the spec); validates every task's case up front."""
-    try:
-        with open(path) as fh:
-            spec = yaml.safe_load(fh)
-    except OSError:
-        raise SweepError(f"sweep spec {path!r}: not found") from None
-    except yaml.YAMLError:
-        raise SweepError(f"sweep spec {path!r}: malformed YAML") from None
+    """(spec dict, base raw case, folder of the spec); the spec's own keys checked."""
+    if not os.path.isfile(path):
+        raise SweepError(f"sweep spec {short_repr(path)}: not found")
+    spec = _read(path, "sweep spec")
     if not isinstance(spec, dict) or "base" not in spec:
-        raise SweepError(f"sweep spec {path!r}: must be a mapping with base, vary, friction, output")
-    unknown = set(spec) - {"base", "vary", FRICTION_KEY, "output"}
+        raise SweepError(f"sweep spec {short_repr(path)}: must be a mapping with keys "
+                         f"{', '.join(SPEC_KEYS)} (base required)")
+    unknown = [k for k in spec if k not in SPEC_KEYS]
     if unknown:
-        raise SweepError(f"sweep spec: unknown key {sorted(unknown)[0]!r}; allowed: base, vary, friction, output")
+        raise SweepError(f"sweep spec: unknown key {short_repr(unknown[0])}; allowed: "
+                         f"{', '.join(SPEC_KEYS)}")
     folder = os.path.dirname(os.path.abspath(path))
-    base = spec["base"]
-    if isinstance(base, str):
-        try:
-            with open(os.path.join(folder, base)) as fh:
-                base = yaml.safe_load(fh)
-        except OSError:
-            raise SweepError(f"sweep spec: base = {spec['base']!r}: case file not found "
-                             f"(relative to {folder})") from None
-        except yaml.YAMLError:
-            raise SweepError(f"sweep spec: base = {spec['base']!r}: malformed YAML") from None
-    if not isinstance(base, dict):
-        raise SweepError("sweep spec: base must be a case file name or a case mapping")
-    if spec.get("vary") is None:
-        spec["vary"] = {}
-    if not isinstance(spec["vary"], dict):
-        raise SweepError(f"sweep spec: vary = {spec['vary']!r}: must be a mapping of section.key to values")
-    for key in spec["vary"]:
-        if not isinstance(key, str) or len(key.split(".")) != 2:
-            raise SweepError(f"sweep spec: vary key {key!r}: must be section.key (e.g. load.k2a)")
-    frictions = spec.setdefault(FRICTION_KEY, [None])
-    if not isinstance(frictions, list) or not frictions or any(
-            f is not None and (isinstance(f, bool) or not isinstance(f, (int, float)) or f < 0) for f in frictions):
-        raise SweepError(f"sweep spec: friction = {frictions!r}: must be a non-empty list of k_tau >= 0 or null")
-    if len(set(frictions)) != len(frictions):
-        raise SweepError(f"sweep spec: friction = {frictions!r}: repeated value")
+    base = _base(spec, folder)
+    spec["vary"] = {} if spec.get("vary") is None else spec["vary"]
+    _check_vary(spec["vary"])
+    _check_frictions(spec.setdefault(FRICTION_KEY, [None]))
+    spec["contact"] = {} if spec.get("contact") is None else spec["contact"]
+    if not isinstance(spec["contact"], dict) or FRICTION_KEY in spec["contact"]:
+        raise SweepError("sweep spec: contact: must be a mapping of contact keys other than friction "
+                         "(normal_pressure, harmonics, tol, ...)")
     spec.setdefault("output", "results/sweep")
     if not isinstance(spec["output"], str) or not spec["output"]:
-        raise SweepError(f"sweep spec: output = {spec['output']!r}: must be a folder name")
+        raise SweepError("sweep spec: output: must be a folder name")
     return spec, base, folder
 
 
@@ -100,47 +142,99 @@ def tasks(spec):
     """The numbered task list: [(id, {dotted key: value})], product of `vary` in spec order."""
     keys = list(spec["vary"])
     grids = [values(k, spec["vary"][k]) for k in keys]
+    count = int(np.prod([len(g) for g in grids], dtype=float))
+    if count > MAX_TASKS:
+        raise SweepError(f"sweep spec: vary gives {count} tasks; at most {MAX_TASKS}")
     return [(i, dict(zip(keys, combo))) for i, combo in enumerate(itertools.product(*grids))]
 
 
-def task_case(base, params, friction, frictions=()):
+def task_case(base, params, friction, frictions=(), contact=None):
     """The resolved case of one task at one friction value (None = no contact) of the spec's
-    `frictions`: with friction values among them the no-contact curve rides on the friction runs'
-    factorisations, so its `auto` keys resolve as with contact."""
+    `frictions`, the spec's `contact` keys over the base case's: with friction values among them the
+    no-contact curve rides on the friction runs' factorisations, so its `auto` keys resolve as with contact."""
     raw = copy.deepcopy(base)
+    if friction is None:
+        raw["contact"] = None
+    else:
+        section = raw.get("contact")
+        raw["contact"] = {**(section if isinstance(section, dict) else {}), **(contact or {}), FRICTION_KEY: friction}
     for key, value in params.items():
         config.apply_override(raw, f"{key}={yaml.safe_dump(value, default_flow_style=True).splitlines()[0]}")
     if friction is None:
         raw["contact"] = None
-    else:
-        contact = dict(raw.get("contact") or {})
-        contact.setdefault("normal_pressure", 1.0)
-        contact["friction"] = friction
-        raw["contact"] = contact
     return config.validate(raw, as_contact=friction is None and any(f is not None for f in frictions))
 
 
-def task_path(spec, folder, task_id):
-    return os.path.join(folder, spec["output"], f"task_{task_id:04d}.h5")
+def spec_case(spec, base, params, friction):
+    """task_case with the spec's frictions and contact keys."""
+    return task_case(base, params, friction, spec[FRICTION_KEY], spec["contact"])
+
+
+def _text(value):
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def task_name(params, spec):
+    """The file name of a task: its values of the keys varied over more than one value
+    (task_<key>=<value>_...), or a hash of them when long or unsafe for a file name; `task_base` when
+    nothing varies. A key given one value is left out (changing it makes the tasks stale, not new)."""
+    keys = [k for k in params if len(values(k, spec["vary"][k])) > 1]
+    if not keys:
+        return "task_base"
+    name = "task_" + "_".join(f"{k}={_text(params[k])}" for k in keys)
+    if len(name) <= MAX_NAME and re.fullmatch(r"[A-Za-z0-9_.=+-]+", name):
+        return name
+    return "task_" + hashlib.sha1(yaml.safe_dump({k: params[k] for k in keys}, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def task_path(spec, folder, params):
+    """The file of the task with varied values `params`."""
+    return os.path.join(folder, spec["output"], task_name(params, spec) + ".h5")
 
 
 def label(friction):
     return "no_contact" if friction is None else f"k_tau={friction:g}"
 
 
+def _runnable(spec, case, mesh, task_id):
+    """One line why the task's harmonics cannot serve its friction values (as HarmonicSet would fail), or None."""
+    c = case["contact"]
+    if c is None or None not in spec[FRICTION_KEY]:
+        return None
+    ppw = mesh.points_per_wavelength(case["load"]["k2a"])
+    if ppw < c["min_ppw"]:
+        return (f"task {task_id} (load.k2a = {case['load']['k2a']:g}): the first harmonic has {ppw:.1f} elements "
+                f"per wavelength < contact.min_ppw = {c['min_ppw']:g}, so the no-contact curve cannot ride on the "
+                f"friction factorisations; raise mesh.n_front or lower contact.min_ppw")
+    return None
+
+
+def _check_tasks(spec, base, todo):
+    """Every task's case at every friction value validated, its mesh built (once per geometry) and its
+    harmonics checked (_runnable); SweepError / CaseError / MeshError otherwise."""
+    if any(f is not None for f in spec[FRICTION_KEY]) and "normal_pressure" not in {
+            **(base.get("contact") or {}), **spec["contact"]}:
+        raise SweepError("sweep spec: contact.normal_pressure: required with friction values (the pressure "
+                         "q_n pressing the faces, > 0 Pa): set it under contact: in the spec or the base case")
+    meshes = {}
+    for task_id, params in todo:
+        for f in spec[FRICTION_KEY]:
+            case = spec_case(spec, base, params, f)
+            geometry = (case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()),
+                        case["solver"]["symmetry"])
+            if geometry not in meshes:
+                meshes[geometry] = meshmod.build(case)
+            problem = _runnable(spec, case, meshes[geometry], task_id)
+            if problem:
+                raise SweepError(problem)
+
+
 def check_spec(path):
-    """(spec, base, folder, tasks) with every task's case and mesh checked, or a one-line message."""
+    """(spec, base, folder, tasks) with every task's case, mesh and harmonics checked, or a one-line message."""
     try:
         spec, base, folder = load_spec(path)
         todo = tasks(spec)
-        checked = set()
-        for _, params in todo:
-            for f in spec[FRICTION_KEY]:
-                case = task_case(base, params, f, spec[FRICTION_KEY])
-                geometry = (case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()))
-                if geometry not in checked:
-                    meshmod.build(case)
-                    checked.add(geometry)
+        _check_tasks(spec, base, todo)
     except (SweepError, config.CaseError, meshmod.MeshError) as exc:
         return str(exc)
     return spec, base, folder, todo

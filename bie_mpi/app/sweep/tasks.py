@@ -16,7 +16,8 @@ from ...solve.harmonics import HarmonicSet
 from ..drivers import log, no_contact
 from ..provenance import provenance
 from ..setting import Setting
-from .spec import FRICTION_KEY, label, task_case, task_path, tasks
+from .spec import FRICTION_KEY, label, spec_case, task_path, tasks
+from .status import DONE, task_state
 
 
 def _factorised(st, frictions, comm):
@@ -50,16 +51,21 @@ def _task_groups(res, f, case_f, seconds):
     return groups, conv["iterations"]
 
 
-def run_task(spec, base, folder, task_id, comm, overwrite=False):
-    """Solve one task (every friction value, shared factorisations) and write its file on rank 0."""
-    path = task_path(spec, folder, task_id)
-    if os.path.exists(path) and not overwrite:
-        log(comm, f"task {task_id}: {path} exists, skipped")
-        return path
+def run_task(spec, base, folder, task_id, comm, force=False):
+    """Solve one task (every friction value, shared factorisations) and write its file on rank 0;
+    skipped when its file already holds what the spec asks (app.sweep.status), unless `force`."""
     params = dict(tasks(spec)[task_id][1])
+    path = task_path(spec, folder, params)
+    state, why = task_state(spec, base, folder, params) if comm.rank == 0 else (None, None)
+    state, why = comm.bcast((state, why), root=0)
+    if state == DONE and not force:
+        log(comm, f"task {task_id}: {path} is up to date, skipped")
+        return path
+    if why:
+        log(comm, f"task {task_id}: recomputed ({state}: {why})")
     frictions = spec[FRICTION_KEY]
     first = next((f for f in frictions if f is not None), None)
-    case = task_case(base, params, first, frictions)
+    case = spec_case(spec, base, params, first)
     st = Setting(case)
     t0 = time.perf_counter()
     grid, hset = _factorised(st, frictions, comm)
@@ -67,7 +73,7 @@ def run_task(spec, base, folder, task_id, comm, overwrite=False):
     groups = {}
     for f in frictions:
         t1 = time.perf_counter()
-        case_f = task_case(base, params, f, frictions)
+        case_f = spec_case(spec, base, params, f)
         res = _solve_one(st, grid, hset, case_f, comm)
         if comm.rank == 0:
             mine, iterations = _task_groups(res, f, case_f, time.perf_counter() - t1)

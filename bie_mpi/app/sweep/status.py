@@ -1,0 +1,50 @@
+"""Whether a task's file holds what the spec asks now: the recorded cases compared with the resolved ones.
+
+A task file records, per friction value, the resolved case it was computed from (`<label>/sif`
+attribute `case`). States: `missing` (no file), `unreadable` (truncated, not HDF5, or without a
+group or record of the spec's friction values), `stale` (a recorded case differs from what the spec
+resolves now: the first differing dotted key is named), `done`. Only `done` counts as finished.
+"""
+import os
+
+import yaml
+
+from .spec import FRICTION_KEY, label, spec_case, task_path
+
+DONE, MISSING, STALE, UNREADABLE = "done", "missing", "stale", "unreadable"
+
+
+def first_difference(want, got, prefix=""):
+    """The first dotted key where two nested mappings differ, with both values: 'key: recorded X, the spec asks Y'."""
+    if isinstance(want, dict) and isinstance(got, dict):
+        for key in list(want) + [k for k in got if k not in want]:
+            if key not in got or key not in want or want[key] != got[key]:
+                inner = first_difference(want.get(key), got.get(key), f"{prefix}{key}.")
+                if inner:
+                    return inner
+        return None
+    if want == got:
+        return None
+    return f"{prefix[:-1]}: recorded {got!r}, the spec asks {want!r}"
+
+
+def task_state(spec, base, folder, params):
+    """(state, detail) of the task with varied values `params` (detail: why, for stale / unreadable)."""
+    import h5py
+    path = task_path(spec, folder, params)
+    if not os.path.exists(path):
+        return MISSING, ""
+    try:
+        with h5py.File(path, "r") as f:
+            recorded = {name: f[f"{name}/sif"].attrs["case"] for name in map(label, spec[FRICTION_KEY])
+                        if f"{name}/sif" in f and "case" in f[f"{name}/sif"].attrs}
+    except (OSError, KeyError, ValueError) as exc:
+        return UNREADABLE, f"{path}: cannot be read ({type(exc).__name__})"
+    for friction in spec[FRICTION_KEY]:
+        text = recorded.get(label(friction))
+        if text is None:
+            return UNREADABLE, f"{path}: no record of {label(friction)}"
+        diff = first_difference(spec_case(spec, base, params, friction), yaml.safe_load(text))
+        if diff:
+            return STALE, f"{path}: {label(friction)}: {diff}"
+    return DONE, ""
