@@ -15,19 +15,17 @@ Friction law (seed eq. 3) at every element and sample, D = {|q| ≤ g}, in incre
 (stick: Δu_j = Δu_{j−1}, |q_j| ≤ g; slip: |q_j| = g, v_j = −λ q_j, λ ≥ 0). The backward difference
 is the return-mapping discretisation of the rate-independent law: a stick interval then holds Δu
 exactly constant at the samples. The spectral rate ik Δû_k at the samples does not (an odd
-trigonometric sum with zero slope at every stick sample still wiggles: the quasi-static plateau
-overshot 1 − g/τ by 3.5 % with 8 harmonics), while the return mapping reproduces the Jenkins
+trigonometric sum with zero slope at every stick sample still wiggles, and overshoots the
+quasi-static plateau 1 − g/τ), while the return mapping reproduces the Jenkins
 hysteresis at the samples exactly. In harmonics the difference is v̂_k = λ_k Δû_k with
-λ_k = (1 − e^{−ikΔθ})/Δθ → ik as Δθ → 0, Re λ_k ≥ 0. Measured alternatives (penny, k2a = 1,
-g = 0.3): the centred difference with tractions at mid-steps converges as fast in K dynamically
-but misses the quasi-static plateau by 6 %; BDF2 overshoots it by 1.4 % (9.6 % at g = 0.9). The
-backward difference's dynamic error falls about 4× per doubling of K (−1.5 %, −0.37 %, −0.13 %
-for K = 8, 16, 32 against the K → ∞ value).
+λ_k = (1 − e^{−ikΔθ})/Δθ → ik as Δθ → 0, Re λ_k ≥ 0. The centred difference (tractions at
+mid-steps) and BDF2 were tried and miss the quasi-static plateau; the backward difference's dynamic
+error falls with K (measured: docs/performance.md, "Slip rate").
 With the BIE per harmonic H_k Δû_k = p̂*_k + q̂_k and A(q) = v(q), the law is 0 ∈ A(q) + N_D(q),
 A monotone (Re λ_k ≥ 0 and radiation ≥ 0). Douglas–Rachford on z:
     q = P_D(z);  y = J_γA(2q − z);  z ← z + y − q,
 where J_γA needs, per harmonic, Δû_k = (H_k + γλ_k)⁻¹ (r̂_k + p̂*_k) and ŷ_k = H_k Δû_k − p̂*_k
-(factorised once: harmonics.py). The fixed-point map is accelerated by Anderson mixing with a
+(factorised once: solve.harmonics). The fixed-point map is accelerated by Anderson mixing with a
 restart when the residual grows. Residual: max over elements and samples of |y − q| / g
 (g floored at G_FLOOR τ).
 """
@@ -119,10 +117,20 @@ class Anderson:
         self.dz, self.df, self.last = [], [], None
 
 
+def _mix(acc, z, f):
+    """The next iterate; a failed least-squares mix (LinAlgError) restarts Anderson with a plain step."""
+    try:
+        return acc.step(z, f)
+    except np.linalg.LinAlgError:
+        acc.restart()
+        return z + f
+
+
 def solve(hset, grid, n_el, g, opts, comm, log):
     """Douglas–Rachford/Anderson loop; rank 0 computes, all ranks take part in `hset.apply`.
 
     Returns on rank 0 a dict: du_hat (K, N, 2), q (Nt, N, 2), y (Nt, N, 2), history, converged.
+    A non-finite residual (a diverging iteration) stops the loop at the last finite state, not converged.
     """
     K = len(grid.orders)
     p_hat = load_hat((K, n_el, 2))
@@ -131,6 +139,9 @@ def solve(hset, grid, n_el, g, opts, comm, log):
         z = -grid.to_samples(p_hat)                         # start from full stick: q = −p*
         acc = Anderson(opts["anderson"])
         history, best = [], np.inf
+        # before any finite iterate: no slip, full stick, residual unknown (inf)
+        state = {"du_hat": np.zeros_like(p_hat), "q": -grid.to_samples(p_hat), "y": -grid.to_samples(p_hat),
+                 "history": np.array([np.inf])}
     converged = False
     for it in range(1, opts["max_iter"] + 1):
         rhs = None
@@ -143,16 +154,21 @@ def solve(hset, grid, n_el, g, opts, comm, log):
             y = grid.to_samples(h_du.reshape(K, n_el, 2) - p_hat)
             f = y - q
             res = float(np.max(np.linalg.norm(f, axis=-1)) / max(g, G_FLOOR))
-            history.append(res)
-            if it % opts["report_every"] == 0 or res < opts["tol"]:
-                log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")
-            state = {"du_hat": du_hat.reshape(K, n_el, 2), "q": q, "y": y, "history": np.array(history)}
-            converged = res < opts["tol"]
-            if res > ANDERSON_RESTART * best:
-                acc.restart()
-            best = min(best, res)
-            z = acc.step(z, f)
-            stop = converged
+            if not np.isfinite(res) or not np.all(np.isfinite(du_hat)):
+                log(f"friction iteration {it:5d}: the iteration diverged (residual {res}); stopped at the last "
+                    f"finite state, not converged")
+                stop = True
+            else:
+                history.append(res)
+                if it % opts["report_every"] == 0 or res < opts["tol"]:
+                    log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")
+                state = {"du_hat": du_hat.reshape(K, n_el, 2), "q": q, "y": y, "history": np.array(history)}
+                converged = res < opts["tol"]
+                if res > ANDERSON_RESTART * best:
+                    acc.restart()
+                best = min(best, res)
+                z = _mix(acc, z, f)
+                stop = converged
         if comm.bcast(stop, root=0):
             break
     converged = comm.bcast(converged, root=0)
