@@ -16,6 +16,7 @@ written, converged = false), 143 / 130 stopped by SIGTERM / SIGINT (as the rank'
 may report its own), 1 anything else.
 """
 import argparse
+import importlib
 import os
 import shlex
 import sys
@@ -143,7 +144,7 @@ def _start(case, mesh, comm, ranks_on_node, petsc_args, allow):
     options = shlex.split(case["petsc_options"]) + petsc_args
     try:
         petsc4py.init([sys.argv[0]] + options)
-        from petsc4py import PETSc  # noqa: F401  (the options are read here)
+        importlib.import_module("petsc4py.PETSc")  # PETSc starts here and reads the options
     except Exception as exc:  # every rank reads the same options and fails alike
         if comm.rank == 0:
             _error(f"PETSc options {short_repr(' '.join(options))}: PETSc did not start "
@@ -162,6 +163,7 @@ def _start(case, mesh, comm, ranks_on_node, petsc_args, allow):
 
 def _solve(case, comm):
     """Run the case; exit status 0, 3 (not converged) or 1 (every rank taken down)."""
+    from ..results import writer
     from ..solve.dense import SolveError
     from .drivers import NotConverged, run
     try:
@@ -174,6 +176,10 @@ def _solve(case, comm):
     except SolveError as exc:  # raised on every rank alike, before any file was written
         if comm.rank == 0:
             _error(f"{exc}; no output written")
+        return 1
+    except writer.OutputError as exc:  # raised on every rank after rank 0 failed to write
+        if comm.rank == 0:
+            _error(exc)
         return 1
     except Exception as exc:  # one line, then take every rank down: a lone failing rank must not hang the rest
         print(f"bie_mpi: error on rank {comm.rank}: {errors.one_line(exc)}", file=sys.stderr, flush=True)

@@ -110,12 +110,18 @@ def solve_case(case, comm):
 def run(case, comm):
     """Solve and write the output file on rank 0; raise NotConverged (every rank) after writing it."""
     groups = solve_case(case, comm)
-    converged = True
+    converged, failed = True, None
     if comm.rank == 0:
         converged = bool(groups.get("convergence", ({}, {"converged": True}))[1]["converged"])
-        writer.write(case["output"]["path"], provenance(case, comm), groups)
-        log(comm, f"wrote {case['output']['path']}")
-    if not comm.bcast(converged, root=0):
+        try:
+            writer.write(case["output"]["path"], provenance(case, comm), groups)
+            log(comm, f"wrote {case['output']['path']}")
+        except writer.OutputError as exc:
+            failed = str(exc)
+    converged, failed = comm.bcast((converged, failed), root=0)
+    if failed:
+        raise writer.OutputError(failed)     # on every rank
+    if not converged:
         raise NotConverged(f"the friction loop did not reach contact.tol = {case['contact']['tol']:g} in "
                            f"contact.max_iter = {case['contact']['max_iter']} iterations; last state written "
                            f"with converged = false to {case['output']['path']}")

@@ -1,9 +1,8 @@
 """Two-mesh Richardson extrapolation of the SIFs along the front (mesh.richardson_n_front).
 
 Piecewise-constant collocation pollutes the whole solution at O(h) from the front: the discrete
-crack behaves as a slightly larger one (static penny: Δu at the centre +1.05 / +0.53 / +0.26 % at
-n_front 128 / 256 / 512), and under a wave the SIF then carries an O(h) error that grows with k2a
-(a/b = 2, k2a = 5, tip estimator: −1.5 % at n_front 256, −0.8 % at 512). With h = 1/n_front and
+crack behaves as a slightly larger one, and under a wave the SIF then carries an O(h) error that
+grows with k2a (measured: docs/performance.md, "Collocation error"). With h = 1/n_front and
 K(h) ≈ K∞ + C h on two meshes (fine h_f, coarse h_c),
 
     K∞ ≈ K_f + (K_f − K_c) h_f / (h_c − h_f),

@@ -11,10 +11,15 @@ Contact runs instead of /solution/du: /solution/du_hat (K, N, 2) and orders (K,)
 /time/slip_over_static_centre; /sif/KII_hat (K, M), /sif/KII_t, /sif/KIII_t (Nt, M);
 /convergence (dataset history; attrs iterations, converged, residual, tol); /energy attrs.
 """
+import io
 import os
 
 import h5py
 import numpy as np
+
+
+class OutputError(RuntimeError):
+    """The output file could not be written (a full disk, a vanished folder); str() is one line."""
 
 
 def check_writable(path, overwrite):
@@ -77,20 +82,31 @@ def stale_temporaries(path):
 def write(path, attrs, groups):
     """Write root `attrs` and `groups` {name: (datasets dict, attrs dict)}; atomic rename at the end.
 
-    On any exception (including faults.Interrupted after SIGTERM) the temporary file is removed, so
-    only a complete file ever appears under `path`."""
+    The file is built in memory by HDF5 and written to a temporary name by plain file I/O, then
+    renamed: a full disk or an I/O error is one OutputError (HDF5 writing straight to a full disk left
+    a file that looked complete, tracebacks from freed objects and a crash at exit). On any exception
+    (including runtime.signals.Interrupted after SIGTERM) the temporary file is removed, so only a
+    complete file ever appears under `path`."""
+    buf = io.BytesIO()
+    with h5py.File(buf, "w") as f:
+        for k, v in attrs.items():
+            f.attrs[k] = v
+        for name, (data, gattrs) in groups.items():
+            g = f.create_group(name)
+            for k, v in data.items():
+                g.create_dataset(k, data=np.asarray(v))
+            for k, v in gattrs.items():
+                g.attrs[k] = v
     tmp = f"{path}.tmp-{os.getpid()}"
     try:
-        with h5py.File(tmp, "w") as f:
-            for k, v in attrs.items():
-                f.attrs[k] = v
-            for name, (data, gattrs) in groups.items():
-                g = f.create_group(name)
-                for k, v in data.items():
-                    g.create_dataset(k, data=np.asarray(v))
-                for k, v in gattrs.items():
-                    g.attrs[k] = v
+        with open(tmp, "wb") as fh:
+            fh.write(buf.getbuffer())
+            fh.flush()
+            os.fsync(fh.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        raise OutputError(f"output {path!r}: cannot be written ({exc.strerror or type(exc).__name__}); "
+                          f"no output written") from None
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
