@@ -1,27 +1,24 @@
 """Memory a case needs per rank, estimated before anything is assembled (rank 0, from the built mesh).
 
-What a rank holds for one harmonic (assembly.DenseSystem, harmonics.HarmonicSet), with the 2N×2N
-operator (2 unknowns per element, N = mesh.build(case).n) split by rows over the p ranks of its
+What a rank holds for one harmonic (solve.dense.DenseSystem, solve.harmonics.HarmonicSet), with the 2N×2N
+operator (2 unknowns per element, N = bem.mesh.build(case).n) split by rows over the p ranks of its
 group, one *unit* = 16 B × (2N)² / p (this rank's rows as complex numbers):
 
 - the numpy rows block, kept for the products H·y: 1 unit (complex numpy in every build);
-- the PETSc matrix handed to KSP, factorised in place (assembly._factor_in_place): c units,
+- the PETSc matrix handed to KSP, factorised in place (solve.dense._factor_in_place): c units,
   c = 1 in a complex build, 2 in a real build that embeds a complex problem (x + iy ↦ (x, y):
   4 real entries of 8 B per complex entry), 1/2 for a real (static) problem in a real build;
 - assembly temporaries (kernel values, the shifted copy) ≈ 1 unit; on several ranks the rows go
   straight into the MATSCALAPACK matrix (no MPIDense copy, no conversion), and the LU's ScaLAPACK
-  working memory with the condition estimate's |H| add ≈ ¾ unit (SCALAPACK_WORK, measured);
+  working memory with the condition estimate's |H| add ≈ ¾ unit (SCALAPACK_WORK);
 - with contact and several dynamic harmonics on the group, the static rows they share (real,
-  operator.Operator static_cache): ½ unit until the last harmonic is assembled.
+  bem.operator.Operator static_cache): ½ unit until the last harmonic is assembled.
 
 Peak per rank = BASE + unit × (K_g (1 + c) + 1 + ¾ [p > 1] [+ ½]), K_g = harmonics on the rank's group:
 1 without contact; with contact the resolved odd harmonics (elements per shear wavelength ≥
 contact.min_ppw, as HarmonicSet decides; the rest take the impedance closure and cost nothing) dealt
 to G = min(ranks, resolved) groups round-robin. At k2a = 0 every harmonic shares one rows block.
-Measured (complex build, 2 ranks, no contact): n_front 256 → 0.36 GB peak RSS per rank
-(estimate 0.43 GB); n_front 384 → 1.26 GB (estimate 1.36 GB); one rank, n_front 256: 0.47 GB
-(estimate 0.57 GB). Before the rows went straight into ScaLAPACK's layout: 0.43 / 1.70 GB.
-With contact add CONTACT_BASE.
+With contact add CONTACT_BASE. The estimate against measured peaks: docs/performance.md, "Memory model".
 The `-bie_mat_type aij` (MUMPS) route stores the dense matrix sparse and needs more than this estimate.
 
 The node total is the per-rank peak times the ranks sharing rank 0's node (MPI COMM_TYPE_SHARED),
@@ -34,14 +31,14 @@ from ..solve.friction import odd_orders
 # The static rows shared by the harmonics of a contact run while they are assembled (real: ½ unit).
 STATIC_SHARE = 0.5
 # Several ranks: ScaLAPACK's working memory during the LU and the condition estimate's |H| [units]:
-# the measured peaks (2 ranks, n_front 256 / 384) are 2.6 / 3.4 units above BASE, where the rows, the
-# matrix and the temporaries make 3; ¾ covers the larger with a margin.
+# the measured peaks less the 3 units of rows, matrix and temporaries, with a margin
+# (measured: docs/performance.md, "Memory model").
 SCALAPACK_WORK = 0.75
-# Interpreter, numpy, MPI, PETSc, mesh and operator tables per rank [B] (measured ~0.15 GB; rounded up).
+# Interpreter, numpy, MPI, PETSc, mesh and operator tables per rank [B], rounded up from the measured
+# value (docs/performance.md, "Memory model").
 BASE = 0.2e9
 # With contact, the friction loop's state, the impedance closure and their temporaries on top of BASE
-# [B]: cases/penny_friction.yaml (n_front 128, 16 harmonics) peaks at 0.33 GB per rank on 1 rank and
-# 0.29 GB on 2, of which the matrices are 0.09 / 0.05 GB.
+# [B] (measured: docs/performance.md, "Memory model").
 CONTACT_BASE = 0.1e9
 GB = 1e9
 
@@ -59,7 +56,7 @@ def available_bytes(meminfo="/proc/meminfo"):
 
 
 def resolved_harmonics(case, mesh):
-    """How many odd harmonics get an assembled, factorised system (as harmonics.HarmonicSet decides)."""
+    """How many odd harmonics get an assembled, factorised system (as solve.harmonics.HarmonicSet decides)."""
     c = case["contact"]
     if c is None:
         return 1

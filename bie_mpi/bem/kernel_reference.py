@@ -8,7 +8,7 @@ evaluated at `dps` digits, so the cancellation of ~4 log10(1/k2r) digits near k2
 Used by the kernel tests and postprocess/kernel_stability.py; needs mpmath (not the solver).
 """
 # The accuracy the kernel module is held to: relative error of dA, dB w.r.t. |dA|, |dB| on
-# 1e-6 ≤ k2r ≤ 40 (hybrid measured ≤ 2.4e-15, docs/performance.md "Kernel accuracy").
+# 1e-6 ≤ k2r ≤ 40 (measured: docs/performance.md, "Kernel accuracy").
 REL_TOL = 1e-10
 
 

@@ -18,8 +18,8 @@ The n = 1 terms vanish, so dA = A - A0 and dB = B - B0 are O((k2 r)^2); the odd 
 """
 import numpy as np
 
-# Defaults measured against a 50-digit mpmath reference on 1e-6 <= k2r <= 100 (801 log points),
-# nu in {0, 0.25, 0.45}: hybrid max rel. error 7e-16 (dA), 2.4e-15 (dB); same for nu = -0.9 .. 0.499.
+# Defaults of the hybrid: series below SWITCH with N_TERMS terms, closed form above, where both are
+# accurate (see dynamic_coefficients; measured: docs/performance.md, "Kernel accuracy").
 SWITCH = 2.5
 N_TERMS = 30
 
@@ -92,14 +92,14 @@ def dynamic_coefficients(k2r, gamma, method="hybrid", switch=SWITCH, n_terms=N_T
     """(dA, dB) = (A - A0, B - B0), complex, shaped like k2r (real, >= 0).
 
     method: "series" (n = 2 .. n_terms+1), "closed" (closed form minus A0, B0), or "hybrid"
-    (series for k2r < switch, closed form elsewhere).  Where each fails (eps = 2.2e-16, measured):
-    series  -- terms grow to ~e^{k2r}/sqrt(2 pi k2r) before cancelling: rel. rounding error passes
-               1e-14 at k2r ~ 6, 1e-10 at 16, 1e-6 at 24 whatever n_terms; truncation needs
-               n_terms >~ 3 k2r + 12 (30 terms keep 1e-10 up to k2r ~ 5.6);
+    (series for k2r < switch, closed form elsewhere).  Why each fails where it does:
+    series  -- terms grow to ~e^{k2r}/sqrt(2 pi k2r) before cancelling, so the rounding error grows
+               with k2r whatever n_terms, and the truncation needs more terms as k2r grows;
     closed  -- (4/z2^2)[...] cancels O(1/z2^2) terms down to dA, dB = O(z2^2): rel. error
-               ~10 eps/(k2r)^4 for dA, ~50 eps/(gamma^4 (k2r)^4) for dB (dB ~ -gamma^4 (k2r)^2/2),
-               so 1e-10 is lost below k2r ~ 0.14 (nu = 0) to 0.32 (nu = 0.45).
-    Defaults SWITCH = 2.5, N_TERMS = 30: both methods <= 1e-14 there.
+               ~ eps/(k2r)^4 for dA, ~ eps/(gamma^4 (k2r)^4) for dB (dB ~ -gamma^4 (k2r)^2/2),
+               so it is lost towards k2r -> 0.
+    Defaults SWITCH = 2.5, N_TERMS = 30: both methods <= 1e-14 there (the measured thresholds of
+    each: docs/performance.md, "Kernel accuracy").
     """
     k2r = np.asarray(k2r, dtype=float)
     if method == "series":

@@ -3,8 +3,8 @@
 Layout (one quadrant, then mirrored): the front X(β) = (a cos β, b sin β) is cut into n_front/4
 pieces per quadrant, of equal ∫ κ^α ds (κ the front's curvature, α = mesh.front_grading; α = 0:
 equal arc lengths). On an ellipse the SIF error at a front point grows with (element size)/(radius
-of curvature); α = 1 makes the pieces proportional to the local radius (measured: a/b = 2, n_front
-256, K_II(β = 0) error −0.69 % at α = 0, −0.49 % at α = 1; α = 1.5 spoils K_III(90°): −1.2 %). A *band* of `band_rings` rings of width w lies along the
+of curvature); α = 1 makes the pieces proportional to the local radius (measured against α = 0 and
+1.5: docs/performance.md, "Front grading"). A *band* of `band_rings` rings of width w lies along the
 front, bounded by the parallel curves X(β) − d n(β), d = k·w, and by normal rays; its elements are
 near-square when w = front element length (front_ratio = 1), and their centroids sit on the front's
 normal lines, where the SIF estimator reads Δu. Inside the band, rings interpolate between the band's

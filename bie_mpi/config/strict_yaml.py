@@ -3,7 +3,7 @@
 - Duplicate keys at any depth are refused (PyYAML keeps the later value silently), naming the key
   and both lines.
 - Anchors, aliases and merge keys (`&a`, `*a`, `<<:`) are refused: a case file is short and flat,
-  and an alias expands without bound (a 648-byte "billion laughs" file ran > 110 s in 1.5 GB).
+  and an alias expands without bound (measured: docs/performance.md, "Strict YAML").
 - Scalars resolve by the YAML 1.2 core schema, not PyYAML's YAML 1.1: `07700` is 7700 (not the
   octal 4032), `1:04` is the text "1:04" (not the sexagesimal 64), `yes` / `on` are text (not
   true), `200.0e9` is a float; only `true` / `false` are booleans and `null` / `~` / empty null.

@@ -7,7 +7,7 @@
 import numpy as np
 
 # cond1 above this is reported as ill-conditioned: ~1/√eps, where LU loses half the digits
-# (the operators here have cond ~1e2–1e3, docs/reliability.md).
+# (the operators' measured condition numbers: docs/performance.md §3 and "Condition estimate").
 ILL_CONDITIONED = 1e8
 
 
@@ -39,8 +39,8 @@ def cond1_rows(block, rows, shift, solve, comm, probes=3, seed=0):
     probes: random ±1 vectors and the column of the largest column sum), so the result never
     overstates the condition; a singular S shows as inf or a huge value. Two smooth probes (every
     unknown 1; every second unknown 1, i.e. one slip component uniform) catch the large action of
-    S⁻¹ on smooth slips (the smallest singular values of the hypersingular operator): without them
-    the estimate was 0.03 × the exact cond1 on a/b = 2 meshes (tests/test_conditioning.py).
+    S⁻¹ on smooth slips (the smallest singular values of the hypersingular operator), which random
+    probes miss on a/b = 2 meshes (measured: docs/performance.md, "Condition estimate").
     """
     from mpi4py import MPI
     block = np.asarray(block)

@@ -1,7 +1,8 @@
 """The seed's plain fixed-point projection (forward–backward / Uzawa) for the friction law: the
-baseline against which benchmarks/projection_stability.py and tests/test_projection_stability.py
-measure the shipped Douglas–Rachford/Anderson loop (friction.solve). Same units, time grid, slip
-rate and residual as friction.py; γ = opts["step"], in the same units as the shipped step.
+baseline against which benchmarks/projection_stability.py and
+tests/unit/solve/test_projection_stability.py measure the shipped Douglas–Rachford/Anderson loop
+(friction.solve). Same units, time grid, slip
+rate and residual as solve.friction; γ = opts["step"], in the same units as the shipped step.
 
 With the unshifted BIE per harmonic (a HarmonicSet built with zero shifts, S_k = H_k):
     Δû_k = H_k⁻¹ (p̂*_k + q̂_k),  y = H Δu − p*,  v̂_k = λ_k Δû_k,  q ← P_D(y − γ v)
@@ -18,12 +19,10 @@ import numpy as np
 
 from .friction import G_FLOOR, load_hat, project_disk
 
-# Diverged: residual above this factor times its best so far. Converging runs stayed within 1.4× their
-# best (penny, k2a 0.05–5, g 0.02–0.9, γ 0.05–4: 24 of 48 at n_front 64, K = 8; 16 of 48 at n_front
-# 128, K = 16); failing runs climbed up to 2900× (γ = 0.25, k2a = 1, g = 0.9, n_front 64: from 2e-4
-# back to 0.6), or 18× into the 2g oscillation at g = 0.9. At smaller g a run locked in that
-# oscillation from the start (residual ≈ 2 against a start of (1 − g)/g) does not trip it and runs
-# to max_iter.
+# Diverged: residual above this factor times its best so far: above how far converging runs stray
+# from their best, below how far failing runs climb back (measured: docs/performance.md, "Divergence
+# test"). At smaller g a run locked in the 2g oscillation from the start (residual ≈ 2 against a
+# start of (1 − g)/g) does not trip it and runs to max_iter.
 DIVERGED = 10.0
 
 
