@@ -76,7 +76,8 @@ def _check(args, comm):
     except (config.CaseError, meshmod.MeshError) as exc:
         return (None, str(exc), []), None
     problem = (_options_problem(shlex.split(case["petsc_options"]) + args.petsc_args)
-               or writer.check_writable(case["output"]["path"], args.overwrite))
+               or writer.check_writable(case["output"]["path"], args.overwrite)
+               or writer.claim(case["output"]["path"]))
     if problem:
         return (None, problem, []), None
     notes = [w for w in (_mesh_warning(case, mesh),) if w]
@@ -183,6 +184,7 @@ def _solve(case, comm):
         return 1
     except Exception as exc:  # one line, then take every rank down: a lone failing rank must not hang the rest
         print(f"bie_mpi: error on rank {comm.rank}: {errors.one_line(exc)}", file=sys.stderr, flush=True)
+        _release(comm, case["output"]["path"])
         if comm.size > 1:
             comm.Abort(1)
         return 1
@@ -220,4 +222,14 @@ def main(argv=None):
                 _warn(unused)
         return status
     except signals.Interrupted as exc:
+        _release(comm, path)
         return _interrupted(exc, comm, path)
+    finally:
+        _release(comm, path)
+
+
+def _release(comm, path):
+    """Give up rank 0's claim on the output path (results.writer.claim)."""
+    if path and comm is not None and comm.rank == 0:
+        from ..results import writer
+        writer.release(path)

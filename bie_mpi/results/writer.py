@@ -57,6 +57,57 @@ def check_writable(path, overwrite):
     return None
 
 
+def claim(path):
+    """Claim `path` for this process: `path`.lock made exclusively with our PID. One-line reason when
+    another live process holds it (two runs writing one file: one result would be lost), else None;
+    a lock left by a dead process is taken over."""
+    lock = f"{path}.lock"
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                with open(lock) as fh:
+                    pid = int(fh.read().strip() or 0)
+            except (OSError, ValueError):
+                pid = 0
+            if pid and pid != os.getpid() and _alive(pid):
+                return f"output.path = {path!r}: another run (PID {pid}) is writing it; wait for it or choose another path"
+            try:
+                os.remove(lock)
+            except FileNotFoundError:
+                pass
+            continue
+        except OSError as exc:
+            return f"output.path = {path!r}: cannot create {lock!r} ({exc.strerror})"
+        with os.fdopen(fd, "w") as fh:
+            fh.write(str(os.getpid()))
+        return None
+    return f"output.path = {path!r}: cannot claim it ({lock!r} keeps reappearing)"
+
+
+def release(path):
+    """Remove `path`.lock if this process holds it."""
+    lock = f"{path}.lock"
+    try:
+        with open(lock) as fh:
+            mine = fh.read().strip() == str(os.getpid())
+        if mine:
+            os.remove(lock)
+    except OSError:
+        pass
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True
+    return True
+
+
 def stale_temporaries(path):
     """Temporary files `path`.tmp-PID left by runs that were killed (SIGKILL: no clean-up) and whose
     process is gone; a live PID's file is never listed (another run may be writing it)."""

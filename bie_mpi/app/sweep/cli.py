@@ -74,6 +74,8 @@ def _list(args, spec, base, folder, todo):
 
 
 def _task(args, spec, base, folder, todo, comm):
+    from ...results.writer import OutputError
+    from ...solve.dense import SolveError
     from .tasks import run_task
     if not 0 <= args.id < len(todo):
         if comm.rank == 0:
@@ -81,6 +83,10 @@ def _task(args, spec, base, folder, todo, comm):
         return 2
     try:
         run_task(spec, base, folder, args.id, comm, force=args.force)
+    except (OutputError, SolveError) as exc:  # raised on every rank alike
+        if comm.rank == 0:
+            _error(exc)
+        return 1
     except Exception as exc:
         print(f"bie_mpi.sweep: error on rank {comm.rank}: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
         if comm.size > 1:

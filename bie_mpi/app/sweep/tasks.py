@@ -63,6 +63,21 @@ def run_task(spec, base, folder, task_id, comm, force=False):
         return path
     if why:
         log(comm, f"task {task_id}: recomputed ({state}: {why})")
+    if comm.rank == 0:
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+    claimed = writer.claim(path) if comm.rank == 0 else None
+    if comm.bcast(claimed, root=0):
+        raise writer.OutputError(f"task {task_id}: {claimed}")
+    try:
+        _compute(spec, base, task_id, params, path, comm)
+    finally:
+        if comm.rank == 0:
+            writer.release(path)
+    return path
+
+
+def _compute(spec, base, task_id, params, path, comm):
+    """Solve every friction value of one task on shared factorisations; rank 0 writes the task file."""
     frictions = spec[FRICTION_KEY]
     first = next((f for f in frictions if f is not None), None)
     case = spec_case(spec, base, params, first)
@@ -83,11 +98,15 @@ def run_task(spec, base, folder, task_id, comm, force=False):
                       f"K_III/K_st(90) = {sif['KIII_max_over_static_beta90']:.5f}, iterations {iterations}")
     if hset is not None:
         hset.destroy()
+    failed = None
     if comm.rank == 0:
         attrs = provenance(case, comm)
         attrs.update(task=task_id, params=yaml.safe_dump(params), setup_seconds=setup)
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-        writer.write(path, attrs, groups)
-        log(comm, f"task {task_id}: wrote {path}")
-    comm.Barrier()
-    return path
+        try:
+            writer.write(path, attrs, groups)
+            log(comm, f"task {task_id}: wrote {path}")
+        except writer.OutputError as exc:
+            failed = str(exc)
+    failed = comm.bcast(failed, root=0)
+    if failed:
+        raise writer.OutputError(failed)     # on every rank
