@@ -6,21 +6,20 @@
         [--orders 1,3,5,9] [--restarts 10,30,200] [--pcs none,jacobi,bjacobi]
 
 One rank (COMM_SELF). Per matrix H (k2a = 1 under refinement, then the k2a sweep on one mesh):
-  cond1 exact ‖H‖₁‖H⁻¹‖₁ (numpy inverse), LAPACK ?gecon (conditioning.cond1_dense), the project's
-  distributed lower bound (conditioning.cond1_rows via harmonics.factor_checked, as every run does),
+  cond1 exact ‖H‖₁‖H⁻¹‖₁ (numpy inverse), LAPACK ?gecon (solve.conditioning.cond1_dense), the project's
+  distributed lower bound (solve.conditioning.cond1_rows via solve.harmonics.factor_checked, as every run does),
   σ_min, σ_max (numpy SVD up to MAX_SVD_UNKNOWNS), and GMRES(restart) with each preconditioner:
   iterations, PETSc converged reason, time, and the SIF error against LU (of the last iterate
   when GMRES stops without converging). The fitted exponents p, q of cond1 ∝ n_front^p ∝ N^q
   (h ∝ 1/n_front, N ∝ n_front²) and of cond1 ∝ h_min^−p' (smallest element) are printed: a
   hypersingular operator (order 1) gives p = 1.
 Contact: the shifted matrices S_k = H_k + γλ_k I of harmonic k at k2a = 1 (γ = contact.step,
-λ_k = friction.TimeGrid.rate, the case defaults), cond1 of H_k and S_k (exact and cond1_rows).
-a/b = 2 needs n_front ≥ 176 with the default 4 band rings (mesh.build_quarter), the penny ≥ 56.
+λ_k = solve.friction.TimeGrid.rate, the case defaults), cond1 of H_k and S_k (exact and cond1_rows).
+a/b = 2 needs n_front ≥ 176 with the default 4 band rings (bem.mesh.min_n_front), the penny ≥ 56.
 """
 import argparse
-import contextlib
-import json
 import os
+import sys
 import time
 
 import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
@@ -31,8 +30,11 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
 
+sys.path.append(os.path.dirname(os.path.abspath(__file__)))  # benchmarks/ when loaded by file (tests)
+import harness  # noqa: E402
+
 from bie_mpi.solve import dense as assembly  # noqa: E402
-from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi import config  # noqa: E402
 from bie_mpi.solve import conditioning  # noqa: E402
 from bie_mpi.solve import friction  # noqa: E402
 from bie_mpi.solve.harmonics import factor_checked  # noqa: E402
@@ -50,24 +52,9 @@ BJACOBI_BLOCKS = 2
 
 
 def setting(aspect, n_front, k2a):
-    """Setting of the default case (ν = 0.25, default mesh and solver keys) at one mesh and k2a."""
-    raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": aspect},
-           "load": {"k2a": k2a}, "mesh": {"n_front": n_front},
-           "contact": {"friction": 0.3, "normal_pressure": 1.0}, "output": {"path": "unused.h5"}}
-    return Setting(casemod.validate(raw))
-
-
-@contextlib.contextmanager
-def petsc_options(values):
-    """Set global PETSc options for the block and delete them afterwards (DenseSystem.factor reads them)."""
-    opts = PETSc.Options()
-    for k, v in values.items():
-        opts[k] = v
-    try:
-        yield
-    finally:
-        for k in values:
-            opts.delValue(k)
+    """Setting of the default contact case (seed material, default mesh, solver and contact keys)
+    at one mesh and k2a."""
+    return Setting(config.build_case(aspect, k2a, friction=harness.CASE_FRICTION, mesh={"n_front": n_front}))
 
 
 def system(st, block, k2a, shift=0.0):
@@ -95,7 +82,7 @@ def gmres(st, block, k2a, rhs, ref, restart, pc):
         values.update({"pc_bjacobi_blocks": BJACOBI_BLOCKS, "sub_pc_type": "lu"})
     s = system(st, block, k2a)
     t0 = time.perf_counter()
-    with petsc_options(values):
+    with harness.petsc_options(values):
         s.factor()
     try:
         x = s.solve(rhs)
@@ -117,7 +104,7 @@ def assemble(aspect, n_front, k2a):
 
 
 def lu(st, op, block, k2a):
-    """LU as every run does it (harmonics.factor_checked): (cond1_rows, SIFs, Δu) for the uniform load."""
+    """LU as every run does it (solve.harmonics.factor_checked): (cond1_rows, SIFs, Δu) for the uniform load."""
     s = system(st, block, k2a)
     est = factor_checked(s, 1, COMM)
     du = s.solve(op.load(1.0))
@@ -189,20 +176,16 @@ def fit(rows, x):
     return float(np.polyfit(np.log([x(r) for r in rows]), np.log([r["cond1_exact"] for r in rows]), 1)[0])
 
 
-def ints(text):
-    return [int(v) for v in text.split(",")]
-
-
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--json", default=os.path.join("benchmarks", "results", "conditioning.json"))
-    p.add_argument("--penny-n-front", type=ints, default=ints("56,64,96,128,192,256"))
-    p.add_argument("--ellipse-n-front", type=ints, default=ints("176,192,224,256,320"))
-    p.add_argument("--k2a", type=lambda s: [float(v) for v in s.split(",")], default=[0, 0.5, 1, 2, 3, 4, 5, 6])
+    p.add_argument("--penny-n-front", type=harness.ints, default=harness.ints("56,64,96,128,192,256"))
+    p.add_argument("--ellipse-n-front", type=harness.ints, default=harness.ints("176,192,224,256,320"))
+    p.add_argument("--k2a", type=harness.floats, default=[0, 0.5, 1, 2, 3, 4, 5, 6])
     p.add_argument("--penny-k2a-n-front", type=int, default=128)
     p.add_argument("--ellipse-k2a-n-front", type=int, default=176)
-    p.add_argument("--orders", type=ints, default=ints("1,3,5,9"))
-    p.add_argument("--restarts", type=ints, default=ints("10,30,200"))
+    p.add_argument("--orders", type=harness.ints, default=harness.ints("1,3,5,9"))
+    p.add_argument("--restarts", type=harness.ints, default=harness.ints("10,30,200"))
     p.add_argument("--pcs", type=lambda s: s.split(","), default=["none", "jacobi", "bjacobi"])
     args = p.parse_args()
     shapes = [(1.0, args.penny_n_front, args.penny_k2a_n_front), (0.5, args.ellipse_n_front, args.ellipse_k2a_n_front)]
@@ -221,9 +204,7 @@ def main():
     for aspect, _, nf in shapes:
         out["frequency"] += [study(aspect, nf, k2a, args.restarts, args.pcs) for k2a in args.k2a]
         out["contact"] += contact(aspect, nf, 1.0, args.orders)
-    os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
-    with open(args.json, "w") as fh:
-        json.dump(out, fh, indent=1)
+    harness.write_json(args.json, out)
     print(f"wrote {args.json}")
 
 

@@ -12,8 +12,6 @@ Two studies, max over the period of |K_II/K_st|(β = 0), |K_III/K_st|(β = 90°)
 Resumable (runs kept in the JSON are skipped).
 """
 import argparse
-import json
-import os
 import time
 
 import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
@@ -22,24 +20,33 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi import config  # noqa: E402
 from bie_mpi.solve import friction  # noqa: E402
 from bie_mpi.results import richardson  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.results.sif import FrontStations  # noqa: E402
+import harness  # noqa: E402
 
-G, MESHES, SHAPES, ROWS = 0.3, (176, 256, 384), (1.0, 0.5), (2, 4)
-# study: (k2a values, odd harmonics, contact.min_ppw)
-STUDIES = {"fixed": ((5.0,), 2, 0.0), "default": ((3.0, 5.0), 16, 10.0)}
+G, SHAPES, ROWS = 0.3, (1.0, 0.5), (2, 4)
+# The meshes: the default n_front, the coarse mesh of its two-mesh extrapolation without contact
+# (config.auto_coarse; also the seed sweep's mesh) and a finer one for the reference.
+DEFAULT_MESH = config.default("mesh", "n_front")
+COARSE_MESH, FINE_MESH = config.auto_coarse(DEFAULT_MESH), 384
+MESHES = (COARSE_MESH, DEFAULT_MESH, FINE_MESH)
+# study: (k2a values, odd harmonics, contact.min_ppw); "default" at the contact defaults.
+STUDIES = {"fixed": ((5.0,), 2, 0.0),
+           "default": ((3.0, 5.0), config.default("contact", "harmonics"), config.default("contact", "min_ppw"))}
+
+
+def make_case(study, k2a, aspect, n_front):
+    """The contact case (g = G) of one study, frequency, shape and mesh."""
+    _, harmonics, min_ppw = STUDIES[study]
+    return config.build_case(aspect, k2a, friction=G, mesh={"n_front": n_front},
+                             contact={"harmonics": harmonics, "min_ppw": min_ppw})
 
 
 def solve(study, k2a, aspect, n_front, comm):
-    _, harmonics, min_ppw = STUDIES[study]
-    raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": aspect}, "load": {"k2a": k2a},
-           "mesh": {"n_front": n_front},
-           "contact": {"friction": G, "normal_pressure": 1.0, "harmonics": harmonics, "min_ppw": min_ppw,
-                       "report_every": 10 ** 9}, "output": {"path": "unused.h5"}}
-    case = casemod.validate(raw)
+    case = make_case(study, k2a, aspect, n_front)
     st = Setting(case)
     t0 = time.perf_counter()
     grid, hset = st.contact_set(comm)
@@ -57,6 +64,11 @@ def solve(study, k2a, aspect, n_front, comm):
             "converged": bool(state["converged"]), "values": values}
 
 
+def extrapolated(v, coarse, fine):
+    """Richardson (order 1) of both SIF ratios over the meshes n_front = coarse and fine."""
+    return [richardson.extrapolate(v[fine][i], v[coarse][i], fine, coarse) for i in (0, 1)]
+
+
 def summary(runs):
     """Lines: per study, k2a, shape and estimator, the error of each mesh (and for the fixed study of
     the two-mesh 176 → 256 value) against the reference: Richardson over 256/384 (fixed), the 384
@@ -70,14 +82,13 @@ def summary(runs):
                     continue
                 for est in (f"tip{r}" for r in ROWS):
                     v = {n: by[n]["values"][est] for n in MESHES}
-                    ref = ([richardson.extrapolate(v[384][i], v[256][i], 384, 256) for i in (0, 1)]
-                           if study == "fixed" else v[384])
+                    ref = (extrapolated(v, DEFAULT_MESH, FINE_MESH) if study == "fixed" else v[FINE_MESH])
                     err = lambda x: "/".join(f"{100 * (x[i] / ref[i] - 1):+.2f}" for i in (0, 1))  # noqa: E731
                     line = (f"{study} k2a={k2a:g} a/b={1 / aspect:g} {est}: "
                             + "  ".join(f"{n} {by[n]['harmonics_assembled']}: {err(v[n])} %" for n in MESHES))
                     if study == "fixed":
-                        two = [richardson.extrapolate(v[256][i], v[176][i], 256, 176) for i in (0, 1)]
-                        line += f"  two meshes 176->256: {err(two)} %"
+                        two = extrapolated(v, COARSE_MESH, DEFAULT_MESH)
+                        line += f"  two meshes {COARSE_MESH}->{DEFAULT_MESH}: {err(two)} %"
                     out.append(line + f"  (reference {ref[0]:.5f} {ref[1]:.5f})")
     return out
 
@@ -87,11 +98,7 @@ def main():
     p.add_argument("--json", default="benchmarks/results/contact_mesh.json")
     args = p.parse_args()
     comm = MPI.COMM_WORLD
-    runs = []
-    if comm.rank == 0 and os.path.exists(args.json):
-        with open(args.json) as fh:
-            runs = json.load(fh)["runs"]
-    runs = comm.bcast(runs, root=0)
+    runs = harness.load_runs(args.json, comm)
     done = {(r["study"], r["k2a"], r["aspect"], r["n_front"]) for r in runs}
     todo = [(s, k, a, n) for s, (k2as, _, _) in STUDIES.items() for k in k2as for a in SHAPES for n in MESHES]
     for key in (t for t in todo if t not in done):
@@ -99,9 +106,7 @@ def main():
         if comm.rank == 0:
             runs.append(rec)
             print(rec, flush=True)
-            with open(args.json + ".tmp", "w") as fh:
-                json.dump({"runs": runs}, fh, indent=1)
-            os.replace(args.json + ".tmp", args.json)
+            harness.save_runs(args.json, runs)
     if comm.rank == 0:
         print("\n".join(summary(runs)))
 

@@ -14,7 +14,7 @@ own) that measures, in this order:
      assembly (on several ranks straight into ScaLAPACK's block-cyclic rows), LU (8/3 n³ flops for
      n complex unknowns), condition estimate, solve, HDF5 output;
   3. the contact case with `--harmonics` odd harmonics: per harmonic assembly and LU (each on its
-     group of ranks, harmonics.HarmonicSet), the projection loop (iterations, time per iteration),
+     group of ranks, solve.harmonics.HarmonicSet), the projection loop (iterations, time per iteration),
      one bare back-substitution pass `HarmonicSet.apply` (what an iteration must cost), output.
 The driver fits time ∝ N^p per phase over the sizes (least squares in log–log over the
 FIT_POINTS largest), compares quarter-symmetry runs with the full crack at `--full-sizes` (time
@@ -33,8 +33,9 @@ import sys
 import tempfile
 import time
 
-# Complex GEMM size of the ceiling measurement: large enough to reach the BLAS plateau (≈ 1 s).
-GEMM_N = 2048
+# Complex GEMM size of the ceiling measurement: large enough to reach the BLAS plateau (≈ 1 s);
+# a GEMM_WARMUP-sized product runs first, untimed (warm-up).
+GEMM_N, GEMM_WARMUP = 2048, 256
 # Growth exponents are fitted over this many of the largest sizes (small sizes are overhead-bound).
 FIT_POINTS = 4
 # Runs of the no-contact case per job; each phase reports its best (single runs of a 0.5 s LU on
@@ -58,7 +59,7 @@ def _gemm(comm):
     rng = np.random.default_rng(comm.rank)
     a = rng.standard_normal((GEMM_N, GEMM_N)) + 1j * rng.standard_normal((GEMM_N, GEMM_N))
     b = a.T.copy()
-    a[:256, :256] @ b[:256, :256]                      # warm-up
+    a[:GEMM_WARMUP, :GEMM_WARMUP] @ b[:GEMM_WARMUP, :GEMM_WARMUP]
     best = float("inf")
     for _ in range(2):
         comm.Barrier()

@@ -6,7 +6,6 @@ dynamic penny check values, with the observed convergence rate.
 Runs on one rank (COMM_SELF); prints one row per mesh and the least-squares rate of |error| in h.
 """
 import argparse
-import json
 import time
 
 import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
@@ -16,20 +15,38 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi import config  # noqa: E402
 from bie_mpi.app.drivers import solve_case  # noqa: E402
+import harness  # noqa: E402
 
 # Independent semi-analytical values for the penny, ν = 0.25 (../shared/reference/README.md).
 PENNY_CHECK = {1.0: (1.1426, 1.1371), 2.0: (1.2356, 1.1795)}
 
 
+# The band of the study (the ellipse sizes from 176 up are what 4 rings admit: bem.mesh.min_n_front).
+BAND_RINGS = 4
+
+
+def make_case(aspect, k2a, n_front, method="tip"):
+    """One mesh (no two-mesh extrapolation) of the refinement sequence, SIFs by `method`."""
+    return config.build_case(aspect, k2a, mesh={"n_front": n_front, "band_rings": BAND_RINGS, "richardson_n_front": 0},
+                             solver={"sif_method": method})
+
+
+def observed_rates(rows):
+    """Print the least-squares rate of |error| in h per quantity (when every error is non-zero)."""
+    for key in ("err_KII_beta0", "err_KIII_beta90"):
+        h = np.array([r["h"] for r in rows])
+        e = np.abs([r[key] for r in rows])
+        if len(rows) >= 2 and np.all(e > 0):
+            rate = np.polyfit(np.log(h), np.log(e), 1)[0]
+            print(f"    {key}: observed rate |err| ~ h^{rate:.2f}")
+
+
 def study(aspect, k2a, n_fronts, method="tip"):
     rows = []
     for nf in n_fronts:
-        raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": aspect},
-               "load": {"k2a": k2a}, "mesh": {"n_front": nf, "band_rings": 4, "richardson_n_front": 0},
-               "solver": {"sif_method": method}, "output": {"path": "unused.h5"}}
-        case = casemod.validate(raw)
+        case = make_case(aspect, k2a, nf, method)
         t = time.perf_counter()
         groups = solve_case(case, MPI.COMM_SELF)
         wall = time.perf_counter() - t
@@ -42,30 +59,23 @@ def study(aspect, k2a, n_fronts, method="tip"):
                      "err_KII_beta0": e2, "err_KIII_beta90": e3, "wall_s": wall})
         print(f"a/b={1/aspect:g} k2a={k2a:g} n_front={nf:4d} N={n:5d}  err K_II(0)={e2:+.4%}  "
               f"err K_III(90)={e3:+.4%}  {wall:6.1f} s", flush=True)
-    for key in ("err_KII_beta0", "err_KIII_beta90"):
-        h = np.array([r["h"] for r in rows])
-        e = np.abs([r[key] for r in rows])
-        if len(rows) >= 2 and np.all(e > 0):
-            rate = np.polyfit(np.log(h), np.log(e), 1)[0]
-            print(f"    {key}: observed rate |err| ~ h^{rate:.2f}")
+    observed_rates(rows)
     return rows
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--json")
-    p.add_argument("--n-front", default="64,96,128,192,256")
-    p.add_argument("--ellipse-n-front", default="176,256,352")
-    p.add_argument("--method", default="tip")
+    p.add_argument("--n-front", type=harness.ints, default=harness.ints("64,96,128,192,256"))
+    p.add_argument("--ellipse-n-front", type=harness.ints, default=harness.ints("176,256,352"))
+    p.add_argument("--method", default=config.default("solver", "sif_method"))
     args = p.parse_args()
-    nf = [int(v) for v in args.n_front.split(",")]
-    rows = study(1.0, 0.0, nf, args.method)
-    rows += study(0.5, 0.0, [int(v) for v in args.ellipse_n_front.split(",")], args.method)
+    rows = study(1.0, 0.0, args.n_front, args.method)
+    rows += study(0.5, 0.0, args.ellipse_n_front, args.method)
     for k2a in PENNY_CHECK:
-        rows += study(1.0, k2a, nf, args.method)
+        rows += study(1.0, k2a, args.n_front, args.method)
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+        harness.write_json(args.json, rows)
 
 
 if __name__ == "__main__":

@@ -18,8 +18,6 @@
    set-up shared by three friction values (a sweep task) against three set-ups.
 """
 import argparse
-import json
-import time
 
 import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
 import numpy as np
@@ -29,39 +27,37 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
 from bie_mpi.solve import dense as assembly  # noqa: E402
-from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi import config  # noqa: E402
 from bie_mpi.solve import friction  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.solve.harmonics import HarmonicSet  # noqa: E402
 from bie_mpi.solve.friction import odd_orders  # noqa: E402
+import harness  # noqa: E402
 
+# Friction strengths g = kτ q_n/τ of the reuse study (one set-up, three loops: a sweep task).
 FRICTIONS = (0.02, 0.3, 0.9)
+# ScaLAPACK row/column block of both systems of the normal-coupling study (on several ranks): rows
+# are dealt by whole elements, so the block must be a multiple of 2 and of 3 (the default, 64, is not).
+NORMAL_BLOCK = 48
+# Odd harmonics of the harmonics studies (2, 3, 4): K = 4, i.e. orders 1, 3, 5, 7 against 1 … 8.
+STUDY_HARMONICS = 4
 
 
-def _case(n_front, k2a, symmetry="quarter", harmonics=None):
-    raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": 1.0},
-           "load": {"k2a": k2a}, "mesh": {"n_front": n_front, "richardson_n_front": 0}, "solver": {"symmetry": symmetry},
-           "output": {"path": "unused.h5"}}
+def make_case(n_front, k2a, symmetry="quarter", harmonics=None):
+    """The penny on one mesh (no two-mesh extrapolation); with `harmonics`, a contact case."""
+    keys = dict(mesh={"n_front": n_front, "richardson_n_front": 0}, solver={"symmetry": symmetry})
     if harmonics:
-        raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0, "harmonics": harmonics, "report_every": 10 ** 9}
-    return casemod.validate(raw)
-
-
-def _wall(comm, f):
-    comm.Barrier()
-    t0 = time.perf_counter()
-    out = f()
-    comm.Barrier()
-    return time.perf_counter() - t0, out
+        return config.build_case(1.0, k2a, friction=harness.CASE_FRICTION, contact={"harmonics": harmonics}, **keys)
+    return config.build_case(1.0, k2a, **keys)
 
 
 def symmetry(n_front, k2a, comm):
     out = {}
     for sym in ("quarter", "full"):
-        st = Setting(_case(n_front, k2a, sym))
+        st = Setting(make_case(n_front, k2a, sym))
         op = st.operator()
-        t_asm, system = _wall(comm, lambda: assembly.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=False))
-        t_lu, _ = _wall(comm, system.factor)
+        t_asm, system = harness.wall(comm, lambda: assembly.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=False))
+        t_lu, _ = harness.wall(comm, system.factor)
         out[sym] = {"unknowns": system.n, "assembly_s": t_asm, "lu_s": t_lu,
                     "matrix_gb_per_rank": system.block.nbytes / 1e9}
         system.destroy()
@@ -71,7 +67,8 @@ def symmetry(n_front, k2a, comm):
 def harmonic_setup(orders, st, comm):
     st.release_static()                        # every set-up computes its static rows afresh
     grid_rate = friction.TimeGrid(orders).rate
-    t, hset = _wall(comm, lambda: HarmonicSet(comm, st.operator, st.mesh.n, orders, grid_rate, 10.0))
+    min_ppw = st.case["contact"]["min_ppw"]
+    t, hset = harness.wall(comm, lambda: HarmonicSet(comm, st.operator, st.mesh.n, orders, grid_rate, min_ppw))
     n = len(hset.resolved)
     hset.destroy()
     return {"orders": [int(k) for k in orders], "resolved": n, "setup_s": t}
@@ -85,44 +82,29 @@ def normal_coupling(n_el, comm):
             block = rng.standard_normal(((hi - lo) * dof, n_el * dof)) * (1 + 0j)
             block[np.arange((hi - lo) * dof), lo * dof + np.arange((hi - lo) * dof)] += n_el * dof
             return block
-        system = assembly.DenseSystem(comm, n_el, dof, fill, real_problem=False)
-        t, _ = _wall(comm, system.factor)
+        with harness.petsc_options({"mat_scalapack_block_sizes": f"{NORMAL_BLOCK},{NORMAL_BLOCK}"}):
+            system = assembly.DenseSystem(comm, n_el, dof, fill, real_problem=False)
+        t, _ = harness.wall(comm, system.factor)
         out[f"{dof}N"] = {"unknowns": system.n, "lu_s": t, "matrix_gb_per_rank": system.block.nbytes / 1e9}
         system.destroy()
     return out
 
 
 def reuse(n_front, k2a, comm):
-    case = _case(n_front, k2a, harmonics=16)
+    case = make_case(n_front, k2a, harmonics=config.default("contact", "harmonics"))
     st, c = Setting(case), case["contact"]
-    t_setup, (grid, hset) = _wall(comm, lambda: st.contact_set(comm))
+    t_setup, (grid, hset) = harness.wall(comm, lambda: st.contact_set(comm))
     lu = comm.allreduce(sum(h["lu"] for h in hset.per_harmonic.values()), op=MPI.MAX)
     loops = []
     for g in FRICTIONS:
-        t, state = _wall(comm, lambda: friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: None))
+        t, state = harness.wall(comm, lambda: friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: None))
         loops.append({"g": g, "loop_s": t, "iterations": comm.bcast(state["iterations"] if comm.rank == 0 else None)})
     hset.destroy()
     return {"setup_s": t_setup, "lu_wall_s": lu, "resolved": len(hset.resolved), "loops": loops}
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--n-front", type=int, default=128)
-    p.add_argument("--k2a", type=float, default=1.0)
-    p.add_argument("--json")
-    args = p.parse_args()
-    comm = MPI.COMM_WORLD
-    res = {"n_front": args.n_front, "k2a": args.k2a, "ranks": comm.size}
-    res["symmetry"] = symmetry(args.n_front, args.k2a, comm)
-    st = Setting(_case(args.n_front, args.k2a, harmonics=4))
-    res["odd_only"] = harmonic_setup(odd_orders(4), st, comm)
-    res["all_orders"] = harmonic_setup(np.arange(1, 9), st, comm)
-    st.static_cache = None
-    res["static_per_harmonic"] = harmonic_setup(odd_orders(4), st, comm)
-    res["normal"] = normal_coupling(st.mesh.n, comm)
-    res["reuse"] = reuse(args.n_front, args.k2a, comm)
-    if comm.rank != 0:
-        return
+def table(res):
+    """Rows (reduction, size, measured saving) of the summary table."""
     s, n, r = res["symmetry"], res["normal"], res["reuse"]
     q, f = s["quarter"], s["full"]
     it = sum(x["iterations"] for x in r["loops"])
@@ -145,14 +127,34 @@ def main():
          f"×{(len(FRICTIONS) * r['setup_s'] + loops) / (r['setup_s'] + loops):.2f} (set-up {r['setup_s']:.1f} s, "
          f"loops {loops:.1f} s)"),
     ]
-    res["table"] = rows
+    return rows
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--n-front", type=int, default=128)
+    p.add_argument("--k2a", type=float, default=1.0)
+    p.add_argument("--json")
+    args = p.parse_args()
+    comm = MPI.COMM_WORLD
+    res = {"n_front": args.n_front, "k2a": args.k2a, "ranks": comm.size}
+    res["symmetry"] = symmetry(args.n_front, args.k2a, comm)
+    st = Setting(make_case(args.n_front, args.k2a, harmonics=STUDY_HARMONICS))
+    res["odd_only"] = harmonic_setup(odd_orders(STUDY_HARMONICS), st, comm)
+    res["all_orders"] = harmonic_setup(np.arange(1, 2 * STUDY_HARMONICS + 1), st, comm)
+    st.static_cache = None
+    res["static_per_harmonic"] = harmonic_setup(odd_orders(STUDY_HARMONICS), st, comm)
+    res["normal"] = normal_coupling(st.mesh.n, comm)
+    res["reuse"] = reuse(args.n_front, args.k2a, comm)
+    if comm.rank != 0:
+        return
+    res["table"] = rows = table(res)
     print(f"savings, penny, n_front {args.n_front}, k2a {args.k2a:g}, {comm.size} ranks")
     print("| reduction | size | measured saving |\n|---|---|---|")
     for row in rows:
         print("| " + " | ".join(row) + " |")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(res, fh, indent=1)
+        harness.write_json(args.json, res)
 
 
 if __name__ == "__main__":

@@ -26,7 +26,6 @@ Times are wall seconds on the ranks this script runs on (assembly + LU + solve [
 """
 import argparse
 import json
-import os
 import time
 
 import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
@@ -37,13 +36,14 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
 from bie_mpi.solve import dense as assembly  # noqa: E402
-from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi import config  # noqa: E402
 from bie_mpi.solve import friction  # noqa: E402
-from bie_mpi.app.setting import Setting
+from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.results.groups import ratio_to_static  # noqa: E402
 from bie_mpi.bem.mesh import MeshError  # noqa: E402
 from bie_mpi.bem.operator import Operator  # noqa: E402
 from bie_mpi.results.sif import FrontStations  # noqa: E402
+import harness  # noqa: E402
 
 SHAPES = (1.0, 0.5)
 K2A = (0.0, 1.0, 3.0, 5.0)
@@ -51,7 +51,7 @@ K2A = (0.0, 1.0, 3.0, 5.0)
 CHECK_K2A, CHECK_SEQ = (2.0, 4.0, 6.0), (176, 256, 384, 512)
 # A check of the reference where it is least sharp (a/b = 2, k2a = 4, 5): one finer mesh, knob "refcheck".
 REF_CHECK = {"aspect": 0.5, "k2a": (4.0, 5.0), "n_front": 640}
-# The refinement sequences (n_front); a/b = 2 needs n_front ≥ 176 for a 4-ring band (mesh.py).
+# The refinement sequences (n_front); a/b = 2 needs n_front ≥ 176 for a 4-ring band (bem.mesh.min_n_front).
 MESH_SEQ = {1.0: (96, 128, 176, 192, 256, 384, 512), 0.5: (176, 256, 320, 384, 512)}
 GRADING_N_FRONT, FRONT_RATIOS = {1.0: 192, 0.5: 256}, (0.5, 0.75, 1.5, 2.0)
 # Curvature grading exponents (mesh.front_grading; default 1): on the penny every α gives the same mesh.
@@ -99,15 +99,15 @@ def key(c):
     return json.dumps(c, sort_keys=True)
 
 
-def _case(c):
-    raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": c["aspect"]},
-           "load": {"k2a": c["k2a"]}, "mesh": {"n_front": c["n_front"], "front_ratio": c.get("front_ratio", 1.0),
-                    "front_grading": c.get("front_grading", 1.0), "richardson_n_front": 0},
-           "solver": {"kernel": c.get("kernel", "hybrid")}, "output": {"path": "unused.h5"}}
+def make_case(c):
+    """The case of one run configuration: the knob's key set, every other key at its default."""
+    mesh = {"n_front": c["n_front"], "richardson_n_front": 0}
+    mesh.update({k: c[k] for k in ("front_ratio", "front_grading") if k in c})
+    solver = {"kernel": c["kernel"]} if "kernel" in c else {}
     if c["knob"] == "harmonics":
-        raw["contact"] = {"friction": CONTACT_G, "normal_pressure": 1.0, "harmonics": c["harmonics"],
-                          "report_every": 10 ** 9}
-    return casemod.validate(raw)
+        return config.build_case(c["aspect"], c["k2a"], friction=CONTACT_G, mesh=mesh, solver=solver,
+                                 contact={"harmonics": c["harmonics"]})
+    return config.build_case(c["aspect"], c["k2a"], mesh=mesh, solver=solver)
 
 
 def _at_front(st, k_ii, k_iii):
@@ -125,27 +125,22 @@ def _estimates(st, du):
 
 
 def solve_free(c, comm):
-    case = _case(c)
-    st = Setting(case)
+    st = Setting(make_case(c))
     op = st.operator() if c.get("n_terms") is None else Operator(
         st.mesh, st.k2a, st.mat.nu, kernel=c["kernel"], n_terms=c["n_terms"])
-    comm.Barrier()
+    t_asm, system = harness.wall(comm, lambda: assembly.DenseSystem(comm, st.mesh.n, 2, op.block,
+                                                                     real_problem=(st.k2a == 0)))
+    t_lu, _ = harness.wall(comm, system.factor)
     t0 = time.perf_counter()
-    system = assembly.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=(st.k2a == 0))
-    comm.Barrier()
-    t1 = time.perf_counter()
-    system.factor()
-    comm.Barrier()
-    t2 = time.perf_counter()
     du = system.solve(op.load(1.0)).reshape(-1, 2)
-    t3 = time.perf_counter()
+    t_solve = time.perf_counter() - t0
     system.destroy()
-    return {"N": st.mesh.n, "assembly_s": t1 - t0, "lu_s": t2 - t1, "solve_s": t3 - t2, "time_s": t3 - t0,
-            "values": _estimates(st, du)}
+    return {"N": st.mesh.n, "assembly_s": t_asm, "lu_s": t_lu, "solve_s": t_solve,
+            "time_s": t_asm + t_lu + t_solve, "values": _estimates(st, du)}
 
 
 def solve_contact(c, comm):
-    case = _case(c)
+    case = make_case(c)
     st = Setting(case)
     cc = case["contact"]
     comm.Barrier()
@@ -163,6 +158,21 @@ def solve_contact(c, comm):
             "values": {"tip4": st.peak_at_front(grid, st.sif(state["du_hat"]))}}
 
 
+def check_repeat(c, old, res):
+    """A retimed run must give the SIFs it gave before (to REPEAT_RTOL)."""
+    if old is not None and not all(np.allclose(old["values"][k], v, rtol=REPEAT_RTOL, atol=0, equal_nan=True)
+                                   for k, v in res["values"].items()):
+        raise SystemExit(f"speed_accuracy: {c}: values changed on retiming: {old['values']} -> {res['values']}")
+
+
+def solve(c, comm):
+    """The figures of one run configuration; a mesh the case cannot have is kept as invalid."""
+    try:
+        return (solve_contact if c["knob"] == "harmonics" else solve_free)(c, comm)
+    except MeshError as exc:                   # e.g. a band too deep for the front's curvature
+        return {"invalid": str(exc), "N": 0, "time_s": float("nan"), "values": {"tip4": (np.nan, np.nan)}}
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--json", default="benchmarks/results/speed_accuracy.json")
@@ -171,32 +181,19 @@ def main():
                    "for their times alone (the machine otherwise idle); the SIF values must repeat")
     args = p.parse_args()
     comm = MPI.COMM_WORLD
-    done = {}
-    if comm.rank == 0 and os.path.exists(args.json):
-        with open(args.json) as fh:
-            done = {key(r["config"]): r for r in json.load(fh)["runs"]}
-    done = comm.bcast(done, root=0)
-    retime = [1.0 / float(v) for v in args.retime.split(",") if v]
+    done = {key(r["config"]): r for r in harness.load_runs(args.json, comm)}
+    retime = [1.0 / v for v in harness.floats(args.retime)]
     todo = [c for c in configs(args.only.split(",")) if key(c) not in done or
             (c["aspect"] in retime and c["k2a"] in K2A + CHECK_K2A and "invalid" not in done[key(c)])]
     for n, c in enumerate(todo, 1):
-        try:
-            res = (solve_contact if c["knob"] == "harmonics" else solve_free)(c, comm)
-        except MeshError as exc:                   # e.g. a band too deep for the front's curvature
-            res = {"invalid": str(exc), "N": 0, "time_s": float("nan"), "values": {"tip4": (np.nan, np.nan)}}
+        res = solve(c, comm)
         if comm.rank == 0:
-            old = done.get(key(c))
-            if old is not None and not all(np.allclose(old["values"][k], v, rtol=REPEAT_RTOL, atol=0, equal_nan=True)
-                                           for k, v in res["values"].items()):
-                raise SystemExit(f"speed_accuracy: {c}: values changed on retiming: {old['values']} -> {res['values']}")
+            check_repeat(c, done.get(key(c)), res)
             done[key(c)] = {"config": c, "ranks": comm.size, **res}
             v = res["values"]["tip4"]
             print(f"[{n}/{len(todo)}] {c}: N={res['N']} {res['time_s']:.1f} s  K_II {v[0]:.5f}  K_III {v[1]:.5f}",
                   flush=True)
-            os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
-            with open(args.json + ".tmp", "w") as fh:
-                json.dump({"runs": list(done.values())}, fh, indent=1)
-            os.replace(args.json + ".tmp", args.json)
+            harness.save_runs(args.json, done.values())
 
 
 if __name__ == "__main__":

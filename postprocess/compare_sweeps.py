@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from figs3to6 import load
-from h5input import InputError
+from h5input import InputError, fail
 
 PROG = "compare_sweeps"
 # k2a values of two sweeps match to this (both are start + i·step in double precision).
@@ -50,11 +50,9 @@ def main(argv=None):
     try:
         rows = compare(load(args.a), load(args.b))
     except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+        return fail(PROG, exc)
     if not rows:
-        print(f"{PROG}: error: the files share no curve at common k2a values", file=sys.stderr)
-        return 2
+        return fail(PROG, "the files share no curve at common k2a values")
     print(f"a/b  curve        quantity    max |B/A-1| [%]  at k2a  max for k2a <= {LOW_K2A:g} [%]  points")
     for ab, f, name, worst, at, low, n in rows:
         label = "no_contact" if f is None else f"k_tau={f:g}"

@@ -4,7 +4,7 @@
 
 JSON defaults to benchmarks/results/conditioning.json. Four panels into DIR/conditioning.png
 (default DIR docs/figures):
-  1  cond1 (exact, filled; faults.cond1_rows estimate, open) against N under refinement at
+  1  cond1 (exact, filled; solve.conditioning.cond1_rows estimate, open) against N under refinement at
      k2a = 1, both shapes, with the least-squares fit cond1 ∝ N^q (= n_front^p) in the legend;
   2  cond1 against k2a on one mesh per shape; the shifted contact matrices S_k = H_k + γλ_k
      (stars) and their H_k (crosses) at the frequency k·k2a of harmonic k;
@@ -13,14 +13,12 @@ JSON defaults to benchmarks/results/conditioning.json. Four panels into DIR/cond
      a solve that stopped without converging is a red ✕ at its iteration count.
 Prints the numbers plotted. Exit status 0 done, 2 bad input (one line on stderr).
 """
-import argparse
-import json
 import os
 import sys
 
 import numpy as np
 
-from h5input import InputError
+from h5input import benchmark_chart_inputs, open_json
 
 PROG = "conditioning"
 DPI = 120
@@ -34,17 +32,7 @@ LEGEND_ROOM = 8.0
 
 def load(path):
     """The benchmark's JSON, or InputError naming what is wrong."""
-    if not os.path.isfile(path):
-        raise InputError(f"{path}: no such file")
-    try:
-        with open(path) as fh:
-            data = json.load(fh)
-    except (json.JSONDecodeError, UnicodeDecodeError):
-        raise InputError(f"{path}: not JSON") from None
-    missing = [k for k in ("settings", "refinement", "frequency", "contact", "fits") if k not in data]
-    if missing:
-        raise InputError(f"{path}: no {missing[0]!r}: not the output of benchmarks/conditioning.py")
-    return data
+    return open_json(path, ("settings", "refinement", "frequency", "contact", "fits"), "benchmarks/conditioning.py")
 
 
 def by_shape(rows):
@@ -160,19 +148,10 @@ def plot(data, path):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
-    parser.add_argument("json", nargs="?", default=os.path.join("benchmarks", "results", "conditioning.json"))
-    parser.add_argument("--out", default=os.path.join("docs", "figures"), help="folder for conditioning.png")
-    args = parser.parse_args(argv)
-    try:
-        data = load(args.json)
-        try:
-            os.makedirs(args.out, exist_ok=True)
-        except OSError as exc:
-            raise InputError(f"--out {args.out}: cannot create ({exc.strerror})") from None
-    except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+    inputs = benchmark_chart_inputs(PROG, __doc__, "conditioning", load, argv)
+    if inputs is None:
         return 2
+    args, data = inputs
     print_tables(data)
     path = os.path.join(args.out, "conditioning.png")
     plot(data, path)

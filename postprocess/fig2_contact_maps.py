@@ -14,9 +14,9 @@ defined at the samples only; the titles show the phase actually drawn), two rows
   bottom: Δu1 / Δu1_static(centre), the slip normalised by the static (frictionless, no contact)
           slip at the centre (/time/slip_over_static_centre).
 
-The quarter mesh is mirrored to the whole crack with the symmetry signs (mesh.MIRRORS, IMAGE_SIGNS:
+The quarter mesh is mirrored to the whole crack with the symmetry signs (bem.mesh.MIRRORS, IMAGE_SIGNS:
 component 1 even in x1 and x2, component 2 odd in both). The element polygons are rebuilt from the
-case stored in the file (mesh.build) and their centroids checked against /mesh/centroids.
+case stored in the file (bem.mesh.build) and their centroids checked against /mesh/centroids.
 Writes PREFIX.png and PREFIX.pdf (default: fig2_contact_maps next to H5) and prints the stick-area
 fraction (area-weighted, over the whole crack) at every instant drawn.
 Exit status 0 done, 2 bad input (one line on stderr).
@@ -27,11 +27,7 @@ import sys
 
 import numpy as np
 
-from h5input import InputError, open_h5
-
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-if ROOT not in sys.path:
-    sys.path.insert(0, ROOT)
+from h5input import InputError, fail, open_h5  # first: puts the source tree's bie_mpi on sys.path
 
 # An element sticks when |q_τ| < g (1 − STICK_MARGIN): strictly inside the friction disk. The loop
 # converges to max|y − q|/g ~ 1e-8, so slipping elements sit at |q_τ| = g to ~1e-8 relative.
@@ -43,46 +39,55 @@ VERTEX_ROUND = 9
 PROG = "fig2_contact_maps"
 
 
-def load(path):
-    """Read a contact result: dict with the whole-crack polygons and fields at all samples."""
+def stored_case(f, path):
+    """The resolved case stored in a result file (its root attribute 'case'); InputError if the file
+    is not a contact run."""
     import yaml
-    from bie_mpi import config as casemod
-    from bie_mpi.bem import mesh as meshmod
+    from bie_mpi import config
+
+    if "case" not in f.attrs or "mesh" not in f:
+        raise InputError(f"{path}: not a bie_mpi result (no root attribute 'case' or no /mesh group)")
+    text = f.attrs["case"]
+    text = text.decode() if isinstance(text, bytes) else str(text)
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError:
+        raise InputError(f"{path}: the root attribute 'case' is not valid YAML") from None
+    contact = raw.get("contact") if isinstance(raw, dict) else None
+    need = ("time/theta", "time/traction", "time/slip_over_static_centre")
+    if contact is None or any(k not in f for k in need):
+        raise InputError(f"{path}: not a contact run (case contact: {contact!r}, "
+                         f"{'no' if 'time' not in f else 'incomplete'} /time group): "
+                         f"Fig. 2 needs a result of a case with a contact section")
+    try:
+        return config.validate(raw)
+    except config.CaseError as exc:
+        raise InputError(f"{path}: the stored case does not validate: {exc}") from None
+
+
+def read(path):
+    """The case and the stored arrays of a contact result (quarter or whole crack, as stored)."""
+    from bie_mpi import config
 
     with open_h5(path) as f:
-        if "case" not in f.attrs or "mesh" not in f:
-            raise InputError(f"{path}: not a bie_mpi result (no root attribute 'case' or no /mesh group)")
-        text = f.attrs["case"]
-        text = text.decode() if isinstance(text, bytes) else str(text)
-        try:
-            raw = yaml.safe_load(text)
-        except yaml.YAMLError:
-            raise InputError(f"{path}: the root attribute 'case' is not valid YAML") from None
-        contact = raw.get("contact") if isinstance(raw, dict) else None
-        need = ("time/theta", "time/traction", "time/slip_over_static_centre")
-        if contact is None or any(k not in f for k in need):
-            raise InputError(f"{path}: not a contact run (case contact: {contact!r}, "
-                             f"{'no' if 'time' not in f else 'incomplete'} /time group): "
-                             f"Fig. 2 needs a result of a case with a contact section")
-        try:
-            case = casemod.validate(raw)
-        except casemod.CaseError as exc:
-            raise InputError(f"{path}: the stored case does not validate: {exc}") from None
-        theta = f["time/theta"][()]
-        q = f["time/traction"][()]
-        slip = f["time/slip_over_static_centre"][()]
-        centroids = f["mesh/centroids"][()]
-        areas = f["mesh/areas"][()]
-        quarter = bool(f["mesh"].attrs.get("quarter", case["solver"]["symmetry"] == "quarter"))
+        case = stored_case(f, path)
         sol = f["solution"].attrs
-        g_over_tau = float(sol["g_over_tau"]) if "g_over_tau" in sol else \
-            case["contact"]["friction"] * case["contact"]["normal_pressure"] / case["load"]["tau"]
-        k2a = float(sol["k2a"]) if "k2a" in sol else case["load"]["k2a"]
-        conv = dict(f["convergence"].attrs) if "convergence" in f else {}
+        return {"case": case, "theta": f["time/theta"][()], "q": f["time/traction"][()],
+                "slip": f["time/slip_over_static_centre"][()], "centroids": f["mesh/centroids"][()],
+                "areas": f["mesh/areas"][()],
+                "quarter": bool(f["mesh"].attrs.get("quarter", case["solver"]["symmetry"] == "quarter")),
+                "g": float(sol["g_over_tau"]) if "g_over_tau" in sol else config.friction_strength(case),
+                "k2a": float(sol["k2a"]) if "k2a" in sol else case["load"]["k2a"],
+                "conv": dict(f["convergence"].attrs) if "convergence" in f else {}}
 
-    a = case["crack"]["a"]
+
+def rebuilt_mesh(path, stored):
+    """The mesh of the stored case (bem.mesh.build), checked against /mesh/centroids and the fields' shapes."""
+    from bie_mpi.bem import mesh as meshmod
+
+    a, centroids = stored["case"]["crack"]["a"], stored["centroids"]
     try:
-        mesh = meshmod.build(case)
+        mesh = meshmod.build(stored["case"])
     except meshmod.MeshError as exc:
         raise InputError(f"{path}: cannot rebuild the mesh of the stored case: {exc}") from None
     if mesh.n != len(centroids) or not np.allclose(mesh.centroids * a, centroids, rtol=0, atol=CENTROID_TOL * a):
@@ -90,21 +95,31 @@ def load(path):
                if mesh.n == len(centroids) else f"{mesh.n} rebuilt elements vs {len(centroids)} stored")
         raise InputError(f"{path}: the mesh rebuilt from the stored case does not match /mesh/centroids ({err}); "
                          f"the file was written by a different mesh generator")
-    nt = len(theta)
+    nt, q, slip = len(stored["theta"]), stored["q"], stored["slip"]
     if q.shape != (nt, mesh.n, 2) or slip.shape != (nt, mesh.n, 2):
         raise InputError(f"{path}: /time/traction {q.shape} or /time/slip_over_static_centre {slip.shape} "
                          f"is not (Nt, N, 2) = ({nt}, {mesh.n}, 2)")
+    return mesh
 
-    tau = case["load"]["tau"]
+
+def load(path):
+    """Read a contact result: dict with the whole-crack polygons and fields at all samples."""
+    from bie_mpi.bem import mesh as meshmod
+
+    stored = read(path)
+    mesh = rebuilt_mesh(path, stored)
+    case = stored["case"]
+    a, q, slip, areas = case["crack"]["a"], stored["q"], stored["slip"], stored["areas"]
     verts = mesh.verts * a
-    if quarter:  # the four images, image-major ordering (mesh.full_from_quarter)
+    if stored["quarter"]:  # the four images, image-major ordering (bem.mesh.full_from_quarter)
         signs = meshmod.IMAGE_SIGNS
         verts = np.concatenate([meshmod.mirror(verts, s) for s in range(4)])
         q = np.concatenate([q * signs[s] for s in range(4)], axis=1)
         slip = np.concatenate([slip * signs[s] for s in range(4)], axis=1)
         areas = np.tile(areas, 4)
-    return {"case": case, "a": a, "b": case["crack"]["b"], "verts": verts, "areas": areas, "theta": theta,
-            "q_over_tau": q / tau, "slip": slip, "g": g_over_tau, "k2a": k2a, "conv": conv}
+    return {"case": case, "a": a, "b": case["crack"]["b"], "verts": verts, "areas": areas, "theta": stored["theta"],
+            "q_over_tau": q / case["load"]["tau"], "slip": slip, "g": stored["g"], "k2a": stored["k2a"],
+            "conv": stored["conv"]}
 
 
 def pick_instants(theta, n):
@@ -136,59 +151,52 @@ def outline(verts, mask):
     return [np.array(seg[k]) for k, c in count.items() if c == 1]
 
 
-def draw(data, idx, prefix):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def stick_fraction(data, stick):
+    """Area-weighted fraction of the whole crack in the stick zone."""
+    return float(np.sum(data["areas"][stick]) / np.sum(data["areas"]))
+
+
+def frame(ax, aspect):
+    """The crack outline and the axes of one map (x/a, aspect = b/a)."""
+    beta = np.linspace(0, 2 * np.pi, 361)
+    ax.plot(np.cos(beta), aspect * np.sin(beta), color="k", lw=0.8)
+    ax.set_xlim(-1.05, 1.05)
+    ax.set_ylim(-1.05 * aspect, 1.05 * aspect)
+    ax.set_aspect("equal")
+    ax.set_xlabel("$x_1/a$", fontsize=9)
+    ax.tick_params(labelsize=8)
+
+
+def draw_instant(top, bot, data, verts, j, smax):
+    """The traction map (top, stick zone hatched and outlined) and the slip map (bottom) at sample j:
+    (stick fraction, traction collection, slip collection)."""
     from matplotlib.collections import LineCollection, PolyCollection
+
+    g = data["g"]
+    stick = stick_mask(data["q_over_tau"][j], g)
+    frac = stick_fraction(data, stick)
+    phase = np.degrees(data["theta"][j])
+    pc = PolyCollection(verts, array=data["q_over_tau"][j, :, 0], cmap="coolwarm", edgecolors="face", linewidths=0.2)
+    pc.set_clim(-g, g)
+    top.add_collection(pc)
+    if stick.any():
+        top.add_collection(PolyCollection(verts[stick], facecolors="none", edgecolors="0.15", hatch="////",
+                                          linewidths=0))
+        top.add_collection(LineCollection(outline(verts, stick), colors="k", linewidths=1.2))
+    top.set_title(f"ωt = {phase:.1f}°, p*/τ = cos ωt = {np.cos(data['theta'][j]):+.2f}\n"
+                  f"stick {100 * frac:.0f} % of the area", fontsize=9)
+    pb = PolyCollection(verts, array=data["slip"][j, :, 0], cmap="RdBu_r", edgecolors="face", linewidths=0.2)
+    pb.set_clim(-smax, smax)
+    bot.add_collection(pb)
+    bot.set_title(f"ωt = {phase:.1f}°", fontsize=9)
+    return frac, pc, pb
+
+
+def annotate(fig, axes, key, pc, pb, data):
+    """Colour bars, the stick/slip key and the title."""
     from matplotlib.patches import Patch
 
-    matplotlib.rcParams["hatch.linewidth"] = 0.6
     a, b, g = data["a"], data["b"], data["g"]
-    verts = data["verts"] / a
-    n = len(idx)
-    q1 = data["q_over_tau"][..., 0]
-    s1 = data["slip"][..., 0]
-    smax = max(np.abs(s1).max(), 1e-12)
-    fig = plt.figure(figsize=(2.55 * n + 1.6, 6.6), constrained_layout=True)
-    grid = fig.add_gridspec(3, n, height_ratios=[1, 1, 0.07])
-    axes = np.array([[fig.add_subplot(grid[r, c]) for c in range(n)] for r in range(2)])
-    key = fig.add_subplot(grid[2, :])
-    key.axis("off")
-    beta = np.linspace(0, 2 * np.pi, 361)
-    fractions = []
-    for col, j in enumerate(idx):
-        stick = stick_mask(data["q_over_tau"][j], g)
-        frac = float(np.sum(data["areas"][stick]) / np.sum(data["areas"]))
-        fractions.append(frac)
-        phase = np.degrees(data["theta"][j])
-        top, bot = axes[0, col], axes[1, col]
-        pc = PolyCollection(verts, array=q1[j], cmap="coolwarm", edgecolors="face", linewidths=0.2)
-        pc.set_clim(-g, g)
-        top.add_collection(pc)
-        if stick.any():
-            top.add_collection(PolyCollection(verts[stick], facecolors="none", edgecolors="0.15", hatch="////",
-                                              linewidths=0))
-            top.add_collection(LineCollection(outline(verts, stick), colors="k", linewidths=1.2))
-        top.set_title(f"ωt = {phase:.1f}°, p*/τ = cos ωt = {np.cos(data['theta'][j]):+.2f}\n"
-                      f"stick {100 * frac:.0f} % of the area", fontsize=9)
-        pb = PolyCollection(verts, array=s1[j], cmap="RdBu_r", edgecolors="face", linewidths=0.2)
-        pb.set_clim(-smax, smax)
-        bot.add_collection(pb)
-        bot.set_title(f"ωt = {phase:.1f}°", fontsize=9)
-        for ax in (top, bot):
-            ax.plot(np.cos(beta), (b / a) * np.sin(beta), color="k", lw=0.8)
-            ax.set_xlim(-1.05, 1.05)
-            ax.set_ylim(-1.05 * b / a, 1.05 * b / a)
-            ax.set_aspect("equal")
-            ax.set_xlabel("$x_1/a$", fontsize=9)
-            ax.tick_params(labelsize=8)
-        if col == 0:
-            top.set_ylabel("$x_2/a$", fontsize=9)
-            bot.set_ylabel("$x_2/a$", fontsize=9)
-        else:
-            top.set_yticklabels([])
-            bot.set_yticklabels([])
     cb = fig.colorbar(pc, ax=axes[0, :], shrink=0.9, pad=0.01)
     cb.set_label(r"$q_1/\tau$ (contact traction; slip: $|q_\tau| = g$)", fontsize=9)
     cb.ax.axhline(g, color="k", lw=0.8)
@@ -200,11 +208,39 @@ def draw(data, idx, prefix):
                         Patch(facecolor="white", edgecolor="0.5", label=r"slip: $|q_\tau| = k_\tau q_n$")],
                loc="center", ncol=2, fontsize=9, frameon=False)
     shape = "penny-shaped crack" if a == b else f"elliptical crack b/a = {b / a:g}"
-    conv = data["conv"]
-    note = "" if conv.get("converged", True) else "  [friction loop NOT converged]"
+    note = "" if data["conv"].get("converged", True) else "  [friction loop NOT converged]"
     fig.suptitle(f"{shape}, $k_2a$ = {data['k2a']:g}, $k_\\tau q_n/\\tau$ = {g:g}: contact traction (top) "
                  f"and slip (bottom) over half a period, load $p^* = \\tau\\cos\\omega t\\, e_1${note}",
                  fontsize=10)
+
+
+def draw(data, idx, prefix):
+    """Write PREFIX.png and PREFIX.pdf: a column of two maps per instant; the stick fractions."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    matplotlib.rcParams["hatch.linewidth"] = 0.6
+    verts = data["verts"] / data["a"]
+    n = len(idx)
+    smax = max(np.abs(data["slip"][..., 0]).max(), 1e-12)
+    fig = plt.figure(figsize=(2.55 * n + 1.6, 6.6), constrained_layout=True)
+    grid = fig.add_gridspec(3, n, height_ratios=[1, 1, 0.07])
+    axes = np.array([[fig.add_subplot(grid[r, c]) for c in range(n)] for r in range(2)])
+    key = fig.add_subplot(grid[2, :])
+    key.axis("off")
+    fractions = []
+    for col, j in enumerate(idx):
+        top, bot = axes[0, col], axes[1, col]
+        frac, pc, pb = draw_instant(top, bot, data, verts, j, smax)
+        fractions.append(frac)
+        for ax in (top, bot):
+            frame(ax, data["b"] / data["a"])
+            if col == 0:
+                ax.set_ylabel("$x_2/a$", fontsize=9)
+            else:
+                ax.set_yticklabels([])
+    annotate(fig, axes, key, pc, pb, data)
     for ext in ("png", "pdf"):
         fig.savefig(f"{prefix}.{ext}", dpi=150)
     plt.close(fig)
@@ -226,8 +262,7 @@ def main(argv=None):
         if not os.path.isdir(folder):
             raise InputError(f"--out {prefix}: folder {folder} does not exist")
     except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+        return fail(PROG, exc)
     if not data["conv"].get("converged", True):
         print(f"{PROG}: warning: {args.h5}: the friction loop did not converge (residual "
               f"{data['conv'].get('residual', float('nan')):.3g}); drawing its last state", file=sys.stderr)

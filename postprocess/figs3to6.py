@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-from h5input import InputError, open_h5
+from h5input import InputError, fail, make_folder, open_h5
 
 PROG = "figs3to6"
 # (figure number, a/b, dataset, y label, beta text, file stem)
@@ -138,17 +138,13 @@ def main(argv=None):
     out_dir = args.out or os.path.dirname(os.path.abspath(args.merged))
     try:
         data = load(args.merged)
-        try:
-            os.makedirs(out_dir, exist_ok=True)
-        except OSError as exc:
-            raise InputError(f"--out {out_dir}: cannot create ({exc.strerror})") from None
+        make_folder(out_dir)
         written, notes = draw(data, out_dir)
         if not written:
             raise InputError(f"{args.merged}: no curves for a/b = 1 or 2 "
                              f"(has a/b = {', '.join(f'{x:g}' for x in sorted(data))})")
     except InputError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
+        return fail(PROG, exc)
     for line in notes:
         print(f"{PROG}: {line}")
     for path in written:

@@ -3,10 +3,10 @@
     python postprocess/kernel_stability.py [--out docs/figures] [--nu 0.25] [--points 400]
 
 Writes OUT/kernel_stability.png and prints the numbers it plots. The coefficients are those of
-bie_mpi.kernels, dA = A − A0 and dB = B − B0 (F − F_static = μ/(4πr³)[dA δ + dB r̂r̂]), evaluated by the
+bie_mpi.bem.kernels, dA = A − A0 and dB = B − B0 (F − F_static = μ/(4πr³)[dA δ + dB r̂r̂]), evaluated by the
 series truncated at n = 5, 10, 20, 30 (= N_TERMS) and 60 terms, by the closed form and by the shipped
 hybrid (series below SWITCH, closed form above), against the 50-digit mpmath closed form of
-tests/test_kernels.py.
+bie_mpi.bem.kernel_reference.
 
 Error measure: max(|dA − dA_ref| / |dA_ref|, |dB − dB_ref| / |dB_ref|), each relative to the modulus
 of the whole complex coefficient (its real or imaginary part alone passes through zero or is
@@ -16,12 +16,13 @@ what reaches the dynamic part of the operator (relative to A the errors would be
 ~(k2r)² at small k2r, and would hide the cancellation). |dA_ref|, |dB_ref| > 0 for k2r > 0.
 
 Range 1e-4 ≤ k2r ≤ 200. Every |r| the solver meets lies in the crack, |r| ≤ 2a (a ≥ b); harmonic m is
-at wave number m·k2. Without contact only m = 1 is assembled: k2r ≤ 2·k2a ≤ 100 (case.py allows
+at wave number m·k2. Without contact only m = 1 is assembled: k2r ≤ 2·k2a ≤ 100 (config.schema allows
 k2a ≤ 50; the seed's range k2a ≤ 6 gives 12). With contact harmonic m is assembled only when it has
 ≥ min_ppw elements per shear wavelength, 2π/(m·k2a·h) ≥ min_ppw with h = √(max element area)/a
-(harmonics.HarmonicSet), so m·k2r ≤ 4π/(min_ppw·h): 43.5 for the default n_front 256 (h = 0.0289)
-and min_ppw 10, 65 at n_front 384 (h = 0.0194), 108 there with min_ppw 6. 200 bounds all of these;
-only min_ppw < 2.2 on the default mesh (or a finer mesh than memory allows) goes beyond it.
+(bem.mesh.Mesh.points_per_wavelength, which solve.harmonics.HarmonicSet compares with min_ppw),
+so m·k2r ≤ 4π/(min_ppw·h): 43.5 for the default n_front 256 (h = 0.0289) and min_ppw 10, 65 at
+n_front 384 (h = 0.0194), 108 there with min_ppw 6. 200 bounds all of these; only min_ppw < 2.2
+on the default mesh (or a finer mesh than memory allows) goes beyond it.
 
 Panel (a): the measured errors, the bound TOL and the switch. Panel (b), why the switch sits where
 it does: the rounding floors ε·κ predicted from the size of what each method adds up (κ = Σ|terms| /
@@ -42,11 +43,8 @@ cancellation error grows like (k2r)^−3.97 and passes 1e-10 below k2r ≈ 0.2.
 """
 import argparse
 import os
-import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-if ROOT not in sys.path:
-    sys.path.insert(0, ROOT)
+from h5input import ROOT  # first: puts the source tree's bie_mpi on sys.path
 
 import bie_mpi  # noqa: E402,F401  (before numpy: picks the PETSc build and BLAS threads)
 import matplotlib  # noqa: E402
@@ -56,6 +54,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.special import gammaln, logsumexp  # noqa: E402
 
+from bie_mpi import config  # noqa: E402
 from bie_mpi.bem.kernels import (N_TERMS, SWITCH, series_coefficients, dynamic_coefficients,  # noqa: E402
                              static_coefficients, wave_ratio)
 from bie_mpi.bem.kernel_reference import REL_TOL, reference_coefficients  # noqa: E402
@@ -200,7 +199,7 @@ def draw(x, errs, long_series, floors, trunc, p, C, path, nu):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "figures"), help="directory of the PNG")
-    ap.add_argument("--nu", type=float, default=0.25, help="Poisson's ratio")
+    ap.add_argument("--nu", type=float, default=config.SEED_MATERIAL["nu"], help="Poisson's ratio (default: the seed's)")
     ap.add_argument("--points", type=int, default=400, help="log-spaced k2r points")
     args = ap.parse_args(argv)
     x = np.logspace(np.log10(KR_MIN), np.log10(KR_MAX), args.points)

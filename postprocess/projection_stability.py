@@ -11,16 +11,14 @@ table it draws (iterations, status, loop time) and, for the plain runs that conv
 their tractions and SIFs are from the shipped loop's.
 Exit status 0 done, 2 bad input (one line on stderr).
 """
-import argparse
-import json
 import os
 import sys
 
 import numpy as np
 
+from h5input import InputError, benchmark_chart_inputs, open_json
+
 PROG = "projection_stability"
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DEFAULT_JSON = os.path.join(ROOT, "benchmarks", "results", "projection_stability.json")
 DPI = 120
 PANEL = (3.3, 4.0)   # inches per k2a panel
 Y_TICKS = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000]
@@ -30,20 +28,11 @@ SPREAD = 1.07
 
 
 def load(path):
-    """(settings, rows) from the benchmark's JSON."""
-    try:
-        with open(path) as fh:
-            data = json.load(fh)
-        return data["settings"], data["rows"]
-    except FileNotFoundError:
-        raise SystemExit(_fail(f"{path}: no such file"))
-    except (json.JSONDecodeError, KeyError, TypeError):
-        raise SystemExit(_fail(f"{path}: not the JSON of benchmarks/projection_stability.py"))
-
-
-def _fail(msg):
-    print(f"{PROG}: error: {msg}", file=sys.stderr)
-    return 2
+    """(settings, rows) from the benchmark's JSON, or InputError naming what is wrong."""
+    data = open_json(path, ("settings", "rows"), "benchmarks/projection_stability.py")
+    if not data["rows"]:
+        raise InputError(f"{path}: no runs")
+    return data["settings"], data["rows"]
 
 
 def label(row):
@@ -132,14 +121,10 @@ def draw(settings, rows, path):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
-    p.add_argument("json", nargs="?", default=DEFAULT_JSON)
-    p.add_argument("--out", default=os.path.join(ROOT, "docs", "figures"))
-    args = p.parse_args(argv)
-    settings, rows = load(args.json)
-    if not rows:
-        return _fail(f"{args.json}: no runs")
-    os.makedirs(args.out, exist_ok=True)
+    inputs = benchmark_chart_inputs(PROG, __doc__, "projection_stability", load, argv)
+    if inputs is None:
+        return 2
+    args, (settings, rows) = inputs
     path = os.path.join(args.out, "projection_stability.png")
     for line in table(settings, rows):
         print(line)
