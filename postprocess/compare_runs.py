@@ -27,6 +27,8 @@ def _datasets(f):
 
 
 def _attrs(f):
+    if "sif" not in f:
+        raise InputError(f"{f.filename}: no /sif group: not an output of python -m bie_mpi")
     return {f"sif@{k}": v for k, v in f["sif"].attrs.items() if isinstance(v, (float, np.floating))}
 
 

@@ -49,7 +49,7 @@ DEBIAN_CORE=(python3-petsc4py-complex python3-petsc4py-real python3-mpi4py pytho
              python3-matplotlib python3-yaml python3-scipy python3-venv
              python3-setuptools python3-wheel)
 DEBIAN_TEST=(python3-pytest python3-mpmath python3-hypothesis)
-# SLURM for tests/test_slurm.py (a one-node cluster on localhost, scripts/slurm_localhost.sh); installed
+# SLURM for tests/integration/test_slurm.py (a one-node cluster on localhost, scripts/slurm_localhost.sh); installed
 # with the rest when missing (root only); if Debian has none of them the test skips (not fatal here).
 DEBIAN_SLURM=(slurm-wlm munge libpmix-dev)
 # PyPI fallbacks (pure Python; none of them depends on numpy).
@@ -138,7 +138,7 @@ else
                 warn "Debian has no package $p: will pip-install '${PIP_FALLBACK[$p]}' into the venv"
                 PIP_EXTRA+=("${PIP_FALLBACK[$p]}")
             elif printf '%s\n' "${DEBIAN_SLURM[@]}" | grep -qxF "$p"; then
-                warn "Debian has no package $p: the SLURM test (tests/test_slurm.py) will skip"
+                warn "Debian has no package $p: the SLURM test (tests/integration/test_slurm.py) will skip"
             else
                 die "Debian has no package $p and there is no safe PyPI fallback for it"
             fi

@@ -2,17 +2,26 @@
 full crack), fits growth exponents and writes the JSON the issue names. Figures are not judged here
 (speed is measured by hand, not in tests); the structure, the flop accounting and the physics of what
 the workers solved are."""
+import importlib.util
 import json
 
 import pytest
 
-from mpi_util import has_scalar, mpi_env, mpirun_executable, python_executable, run_command, skip_reason
+from mpi_util import REPO_ROOT, has_scalar, mpi_env, mpirun_executable, python_executable, run_command, skip_reason
 
 pytestmark = pytest.mark.skipif(not has_scalar("complex"), reason=skip_reason("complex"))
 
 HEADLINE = ("gemm_gflops", "lu_gflops", "assembly_s", "factor_s", "iteration_s", "total_s", "n_unknowns", "ranks")
 # The smallest meshes the default band (4 rings) allows; ~40 s for the whole bench here.
 SIZES, FULL = "56,64,72,80", "56"
+
+
+def _machine():
+    """benchmarks/machine.py (the code behind `python -m bie_mpi.bench`), loaded by file."""
+    spec = importlib.util.spec_from_file_location("bench_machine", REPO_ROOT / "benchmarks" / "machine.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +52,7 @@ def test_every_configuration_ran(bench):
 def test_flop_accounting(bench):
     """LU rate = (8/3) n³ / LU seconds for n complex unknowns, per harmonic too; the no-contact LU is
     the best of its NO_CONTACT_REPEATS samples."""
-    from bie_mpi.bench import NO_CONTACT_REPEATS
+    NO_CONTACT_REPEATS = _machine().NO_CONTACT_REPEATS
     res, _ = bench
     for r in res["runs"]:
         nc = r["no_contact"]

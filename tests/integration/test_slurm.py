@@ -76,6 +76,7 @@ def test_sbatch_array_sweep(cluster, tmp_path):
         "base": str(REPO_ROOT / "cases" / "penny.yaml"),
         "vary": {"load.k2a": [0.0, 1.0], "mesh.n_front": [64]},
         "friction": [None, 0.3],
+        "contact": {"normal_pressure": 1.0},
         "output": str(out),
     }, sort_keys=False))
     count = run_command([python_executable(), "-m", "bie_mpi.sweep", "list", spec, "--count"], env=env,
@@ -118,10 +119,10 @@ def test_sbatch_array_sweep(cluster, tmp_path):
     print(f"test_slurm: array job {job_id} done in {ran:.1f} s after submission "
           f"({'sbatch --wait returned' if waited else 'squeue polled; sbatch --wait stopped'}); states {states}")
     assert sorted(states) == [("0", "COMPLETED", "0:0"), ("1", "COMPLETED", "0:0")], f"{states}\n{job_logs}"
-    files = sorted(p.name for p in out.glob("task_*.h5"))
-    assert files == ["task_0000.h5", "task_0001.h5"], f"{files}\n{job_logs}"
+    files = sorted(p.name for p in out.glob("task_*.h5"))   # named by the values of load.k2a (n_front: one)
+    assert files == ["task_load.k2a=0.0.h5", "task_load.k2a=1.0.h5"], f"{files}\n{job_logs}"
     assert job_logs.count("sweep.sbatch: job") == 2 and "2 ranks" in job_logs, job_logs
-    with h5py.File(out / "task_0001.h5", "r") as f:
+    with h5py.File(out / "task_load.k2a=1.0.h5", "r") as f:
         assert f.attrs["mpi_size"] == 2                     # mpirun -n $SLURM_NTASKS inside the allocation
     merged = tmp_path / "merged.h5"
     res = run_command([python_executable(), "-m", "bie_mpi.sweep", "merge", spec, merged], env=env,

@@ -1,17 +1,18 @@
 """Conditioning of the operator and GMRES instead of LU, in process on one rank
 (the functions of benchmarks/conditioning.py, so the benchmark is what is tested)."""
 import importlib.util
-import os
 
 import pytest
 
-_PATH = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "benchmarks", "conditioning.py")
+from mpi_util import REPO_ROOT
+
+_PATH = REPO_ROOT / "benchmarks" / "conditioning.py"
 _spec = importlib.util.spec_from_file_location("bench_conditioning", _PATH)
 cond = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(cond)  # imports bie_mpi before numpy's BLAS / petsc4py are set up
 
-# cond1_rows is a lower bound "within a factor of a few" (faults.cond1_rows); the project's own
-# check of that claim (tests/test_reliability.py, random matrices) allows a factor of 10.
+# cond1_rows is a lower bound "within a factor of a few" (solve.conditioning.cond1_rows); the project's
+# own check of that claim (tests/unit/solve/test_conditioning.py, random matrices) allows a factor of 10.
 ESTIMATE_FACTOR = 10.0
 # The estimate may not exceed the exact value (it is a lower bound) beyond rounding.
 LOWER_BOUND_SLACK = 1e-9

@@ -1,4 +1,4 @@
-"""Tests of bie_mpi.mesh: area, orientation, conformity, mirroring, front_foot, band geometry, MeshError."""
+"""Tests of bie_mpi.bem.mesh: area, orientation, conformity, mirroring, front_foot, band geometry, MeshError."""
 import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar

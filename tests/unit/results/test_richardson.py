@@ -1,9 +1,9 @@
-"""Tests of bie_mpi.richardson (unfolding, interpolation along the front, extrapolation) and of the
+"""Tests of bie_mpi.results.richardson (unfolding, interpolation along the front, extrapolation) and of the
 two-mesh SIFs of a no-contact run (mesh.richardson_n_front)."""
 import numpy as np
 import pytest
 
-from bie_mpi import config as casemod
+from bie_mpi.config import CaseError, build_case
 from bie_mpi.results import richardson
 from bie_mpi.app.setting import Setting
 from bie_mpi.results.groups import no_contact_groups
@@ -24,9 +24,8 @@ STATIC_TOL = 0.005
 
 
 def _case(aspect, k2a, n_front, coarse, **solver):
-    return casemod.validate({"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": aspect},
-                             "load": {"k2a": k2a}, "mesh": {"n_front": n_front, "richardson_n_front": coarse},
-                             "solver": {"sif_rows": 2, **solver}, "output": {"path": "unused.h5"}})
+    return build_case(aspect, k2a, mesh={"n_front": n_front, "richardson_n_front": coarse},
+                      solver={"sif_rows": 2, **solver})
 
 
 def test_extrapolate_exact_for_linear_in_h():
@@ -78,10 +77,8 @@ def test_static_penny_extrapolation_reduces_the_error():
      "mesh.richardson_n_front = 96: only for contact: null"),
 ])
 def test_bad_richardson_settings(mesh, contact, message):
-    raw = {"material": dict(casemod.SEED_MATERIAL), "crack": {"a": 1.0, "b": 1.0}, "load": {"k2a": 1.0},
-           "mesh": mesh, "contact": contact, "output": {"path": "x.h5"}}
-    with pytest.raises(casemod.CaseError, match=message.replace("(", r"\(").replace(")", r"\)")):
-        casemod.validate(raw)
+    with pytest.raises(CaseError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        build_case(1.0, 1.0, mesh=mesh, contact=contact)
 
 
 def test_coarse_mesh_error_names_the_field():

@@ -1,4 +1,4 @@
-"""Tests of bie_mpi.sif: static references, tip factors, the tip estimator on synthetic data, even_extrapolate."""
+"""Tests of bie_mpi.results.sif: static references, tip factors, the tip estimator on synthetic data, even_extrapolate."""
 import numpy as np
 import pytest
 

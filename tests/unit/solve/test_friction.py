@@ -12,7 +12,7 @@ import pytest
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.config import build_case  # noqa: E402
 from bie_mpi.solve import friction  # noqa: E402
 from bie_mpi.solve.harmonics import HarmonicSet  # noqa: E402
 from bie_mpi.solve.friction import odd_orders  # noqa: E402
@@ -30,12 +30,8 @@ COMM = MPI.COMM_SELF
 
 
 def make_case(k2a, g, harmonics=8, n_front=64, **contact):
-    raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": 1.0},
-           "load": {"k2a": k2a}, "mesh": {"n_front": n_front},
-           "contact": {"friction": g, "normal_pressure": 1.0, "harmonics": harmonics, "tol": LOOP_TOL,
-                       "report_every": 10 ** 9, **contact},
-           "output": {"path": "unused.h5"}}
-    return casemod.validate(raw)
+    """The penny at k2a pressed with q_n = 1 and kτ = g (silent loop stopping at LOOP_TOL)."""
+    return build_case(1.0, k2a, g, mesh={"n_front": n_front}, contact={"harmonics": harmonics, "tol": LOOP_TOL, **contact})
 
 
 def solve(st, g, orders=None):

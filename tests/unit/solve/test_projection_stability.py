@@ -15,7 +15,7 @@ import pytest
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi import config as casemod  # noqa: E402
+from bie_mpi.config import build_case  # noqa: E402
 from bie_mpi.solve import friction  # noqa: E402
 from bie_mpi.solve import projection_baseline  # noqa: E402
 from bie_mpi.solve.harmonics import HarmonicSet  # noqa: E402
@@ -42,12 +42,8 @@ SAME_K = 1e-7
 
 
 def make_case(k2a):
-    raw = {"material": {"E": 200e9, "nu": 0.25, "rho": 7800.0}, "crack": {"a": 1.0, "b": 1.0},
-           "load": {"k2a": k2a}, "mesh": {"n_front": 64},
-           "contact": {"friction": 0.3, "normal_pressure": 1.0, "harmonics": 8, "tol": TOL,
-                       "report_every": 10 ** 9},
-           "output": {"path": "unused.h5"}}
-    return casemod.validate(raw)
+    """The penny at k2a with kτ = 0.3, q_n = 1, K = 8 harmonics, stopping at TOL (silent loop)."""
+    return build_case(1.0, k2a, 0.3, mesh={"n_front": 64}, contact={"harmonics": 8, "tol": TOL})
 
 
 @pytest.fixture(scope="module")
