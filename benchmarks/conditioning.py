@@ -6,15 +6,15 @@
         [--orders 1,3,5,9] [--restarts 10,30,200] [--pcs none,jacobi,bjacobi]
 
 One rank (COMM_SELF). Per matrix H (k2a = 1 under refinement, then the k2a sweep on one mesh):
-  cond1 exact ‖H‖₁‖H⁻¹‖₁ (numpy inverse), LAPACK ?gecon (solve.conditioning.cond1_dense), the project's
-  distributed lower bound (solve.conditioning.cond1_rows via solve.harmonics.factor_checked, as every run does),
+  cond1 exact ‖H‖₁‖H⁻¹‖₁ (numpy inverse), LAPACK ?gecon (solvers.conditioning.cond1_dense), the project's
+  distributed lower bound (solvers.conditioning.cond1_rows via solvers.harmonics.factor_checked, as every run does),
   σ_min, σ_max (numpy SVD up to MAX_SVD_UNKNOWNS), and GMRES(restart) with each preconditioner:
   iterations, PETSc converged reason, time, and the SIF error against LU (of the last iterate
   when GMRES stops without converging). The fitted exponents p, q of cond1 ∝ n_front^p ∝ N^q
   (h ∝ 1/n_front, N ∝ n_front²) and of cond1 ∝ h_min^−p' (smallest element) are printed: a
   hypersingular operator (order 1) gives p = 1.
 Contact: the shifted matrices S_k = H_k + γλ_k I of harmonic k at k2a = 1 (γ = contact.step,
-λ_k = solve.friction.TimeGrid.rate, the case defaults), cond1 of H_k and S_k (exact and cond1_rows).
+λ_k = solvers.friction.TimeGrid.rate, the case defaults), cond1 of H_k and S_k (exact and cond1_rows).
 a/b = 2 needs n_front ≥ 176 with the default 4 band rings (bem.mesh.min_n_front), the penny ≥ 56.
 """
 import argparse
@@ -33,12 +33,12 @@ from petsc4py import PETSc  # noqa: E402
 sys.path.append(os.path.dirname(os.path.abspath(__file__)))  # benchmarks/ when loaded by file (tests)
 import harness  # noqa: E402
 
-from bie_mpi.solve import dense as assembly  # noqa: E402
+from bie_mpi.solvers import dense as assembly  # noqa: E402
 from bie_mpi import config  # noqa: E402
-from bie_mpi.solve import conditioning  # noqa: E402
-from bie_mpi.solve import friction  # noqa: E402
-from bie_mpi.solve.harmonics import factor_checked  # noqa: E402
-from bie_mpi.solve.friction import odd_orders  # noqa: E402
+from bie_mpi.solvers import conditioning  # noqa: E402
+from bie_mpi.solvers import friction  # noqa: E402
+from bie_mpi.solvers.harmonics import factor_checked  # noqa: E402
+from bie_mpi.solvers.friction import odd_orders  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 
 COMM = MPI.COMM_SELF
@@ -104,7 +104,7 @@ def assemble(aspect, n_front, k2a):
 
 
 def lu(st, op, block, k2a):
-    """LU as every run does it (solve.harmonics.factor_checked): (cond1_rows, SIFs, Δu) for the uniform load."""
+    """LU as every run does it (solvers.harmonics.factor_checked): (cond1_rows, SIFs, Δu) for the uniform load."""
     s = system(st, block, k2a)
     est = factor_checked(s, 1, COMM)
     du = s.solve(op.load(1.0))

@@ -21,7 +21,7 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
 from bie_mpi import config  # noqa: E402
-from bie_mpi.solve import friction  # noqa: E402
+from bie_mpi.solvers import friction  # noqa: E402
 from bie_mpi.results import richardson  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.results.sif import FrontStations  # noqa: E402

@@ -14,7 +14,7 @@ own) that measures, in this order:
      assembly (on several ranks straight into ScaLAPACK's block-cyclic rows), LU (8/3 n³ flops for
      n complex unknowns), condition estimate, solve, HDF5 output;
   3. the contact case with `--harmonics` odd harmonics: per harmonic assembly and LU (each on its
-     group of ranks, solve.harmonics.HarmonicSet), the projection loop (iterations, time per iteration),
+     group of ranks, solvers.harmonics.HarmonicSet), the projection loop (iterations, time per iteration),
      one bare back-substitution pass `HarmonicSet.apply` (what an iteration must cost), output.
 The driver fits time ∝ N^p per phase over the sizes (least squares in log–log over the
 FIT_POINTS largest), compares quarter-symmetry runs with the full crack at `--full-sizes` (time
@@ -105,7 +105,7 @@ def _contact(case, comm, path):
     from mpi4py import MPI
     from bie_mpi.app.setting import Setting
     from bie_mpi.results.groups import contact_groups
-    from bie_mpi.solve import dense, friction
+    from bie_mpi.solvers import dense, friction
     c = case["contact"]
     t0 = time.perf_counter()
     st = Setting(case)

@@ -26,12 +26,12 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi.solve import dense as assembly  # noqa: E402
+from bie_mpi.solvers import dense as assembly  # noqa: E402
 from bie_mpi import config  # noqa: E402
-from bie_mpi.solve import friction  # noqa: E402
+from bie_mpi.solvers import friction  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
-from bie_mpi.solve.harmonics import HarmonicSet  # noqa: E402
-from bie_mpi.solve.friction import odd_orders  # noqa: E402
+from bie_mpi.solvers.harmonics import HarmonicSet  # noqa: E402
+from bie_mpi.solvers.friction import odd_orders  # noqa: E402
 import harness  # noqa: E402
 
 # Friction strengths g = kτ q_n/τ of the reuse study (one set-up, three loops: a sweep task).

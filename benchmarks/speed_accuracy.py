@@ -35,9 +35,9 @@ import petsc4py
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
-from bie_mpi.solve import dense as assembly  # noqa: E402
+from bie_mpi.solvers import dense as assembly  # noqa: E402
 from bie_mpi import config  # noqa: E402
-from bie_mpi.solve import friction  # noqa: E402
+from bie_mpi.solvers import friction  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.results.groups import ratio_to_static  # noqa: E402
 from bie_mpi.bem.mesh import MeshError  # noqa: E402

@@ -4,7 +4,7 @@
 
 JSON defaults to benchmarks/results/conditioning.json. Four panels into DIR/conditioning.png
 (default DIR docs/figures):
-  1  cond1 (exact, filled; solve.conditioning.cond1_rows estimate, open) against N under refinement at
+  1  cond1 (exact, filled; solvers.conditioning.cond1_rows estimate, open) against N under refinement at
      k2a = 1, both shapes, with the least-squares fit cond1 ∝ N^q (= n_front^p) in the legend;
   2  cond1 against k2a on one mesh per shape; the shifted contact matrices S_k = H_k + γλ_k
      (stars) and their H_k (crosses) at the frequency k·k2a of harmonic k;

@@ -19,7 +19,7 @@ Range 1e-4 ≤ k2r ≤ 200. Every |r| the solver meets lies in the crack, |r| �
 at wave number m·k2. Without contact only m = 1 is assembled: k2r ≤ 2·k2a ≤ 100 (config.schema allows
 k2a ≤ 50; the seed's range k2a ≤ 6 gives 12). With contact harmonic m is assembled only when it has
 ≥ min_ppw elements per shear wavelength, 2π/(m·k2a·h) ≥ min_ppw with h = √(max element area)/a
-(bem.mesh.Mesh.points_per_wavelength, which solve.harmonics.HarmonicSet compares with min_ppw),
+(bem.mesh.Mesh.points_per_wavelength, which solvers.harmonics.HarmonicSet compares with min_ppw),
 so m·k2r ≤ 4π/(min_ppw·h): 43.5 for the default n_front 256 (h = 0.0289) and min_ppw 10, 65 at
 n_front 384 (h = 0.0194), 108 there with min_ppw 6. 200 bounds all of these; only min_ppw < 2.2
 on the default mesh (or a finer mesh than memory allows) goes beyond it.

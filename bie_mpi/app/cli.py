@@ -165,7 +165,7 @@ def _start(case, mesh, comm, ranks_on_node, petsc_args, allow):
 def _solve(case, comm):
     """Run the case; exit status 0, 3 (not converged) or 1 (every rank taken down)."""
     from ..results import writer
-    from ..solve.dense import SolveError
+    from ..solvers.dense import SolveError
     from .drivers import NotConverged, run
     try:
         faults.inject(comm)

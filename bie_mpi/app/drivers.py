@@ -5,8 +5,8 @@ split over the ranks), factorised once and solved for the uniform shear load; wi
 mesh.richardson_n_front the same on a coarser mesh afterwards, and the SIFs extrapolated from both
 (results.richardson).
 Contact (seed §4): the faces pressed by q_n interact by Coulomb friction; odd harmonics
-k = 1, 3, … are each factorised once (solve.harmonics) and rank 0 runs the projection loop
-(solve.friction).
+k = 1, 3, … are each factorised once (solvers.harmonics) and rank 0 runs the projection loop
+(solvers.friction).
 """
 import time
 
@@ -15,8 +15,8 @@ from petsc4py import PETSc
 
 from ..results import writer
 from ..results.groups import contact_groups, no_contact_groups
-from ..solve import dense, friction
-from ..solve.harmonics import factor_checked
+from ..solvers import dense, friction
+from ..solvers.harmonics import factor_checked
 from .provenance import provenance
 from .setting import Setting
 

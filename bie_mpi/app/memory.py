@@ -1,11 +1,11 @@
 """Memory a case needs per rank, estimated before anything is assembled (rank 0, from the built mesh).
 
-What a rank holds for one harmonic (solve.dense.DenseSystem, solve.harmonics.HarmonicSet), with the 2N×2N
+What a rank holds for one harmonic (solvers.dense.DenseSystem, solvers.harmonics.HarmonicSet), with the 2N×2N
 operator (2 unknowns per element, N = bem.mesh.build(case).n) split by rows over the p ranks of its
 group, one *unit* = 16 B × (2N)² / p (this rank's rows as complex numbers):
 
 - the numpy rows block, kept for the products H·y: 1 unit (complex numpy in every build);
-- the PETSc matrix handed to KSP, factorised in place (solve.dense._factor_in_place): c units,
+- the PETSc matrix handed to KSP, factorised in place (solvers.dense._factor_in_place): c units,
   c = 1 in a complex build, 2 in a real build that embeds a complex problem (x + iy ↦ (x, y):
   4 real entries of 8 B per complex entry), 1/2 for a real (static) problem in a real build;
 - assembly temporaries (kernel values, the shifted copy) ≈ 1 unit; on several ranks the rows go
@@ -26,7 +26,7 @@ compared with MemAvailable from /proc/meminfo.
 """
 import numpy as np
 
-from ..solve.friction import odd_orders
+from ..solvers.friction import odd_orders
 
 # The static rows shared by the harmonics of a contact run while they are assembled (real: ½ unit).
 STATIC_SHARE = 0.5
@@ -56,7 +56,7 @@ def available_bytes(meminfo="/proc/meminfo"):
 
 
 def resolved_harmonics(case, mesh):
-    """How many odd harmonics get an assembled, factorised system (as solve.harmonics.HarmonicSet decides)."""
+    """How many odd harmonics get an assembled, factorised system (as solvers.harmonics.HarmonicSet decides)."""
     c = case["contact"]
     if c is None:
         return 1

@@ -11,9 +11,9 @@ from ..bem.operator import Operator
 from ..results import richardson
 from ..results.groups import ratio_to_static
 from ..results.sif import FrontStations, at_front, static_sif
-from ..solve import friction
-from ..solve.friction import odd_orders
-from ..solve.harmonics import HarmonicSet
+from ..solvers import friction
+from ..solvers.friction import odd_orders
+from ..solvers.harmonics import HarmonicSet
 
 
 class Setting:

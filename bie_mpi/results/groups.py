@@ -6,7 +6,7 @@ The layout these groups make in the file is documented in results.writer.
 """
 import numpy as np
 
-from ..solve import friction
+from ..solvers import friction
 from .sif import static_centre_slip
 
 # |K_static| below this fraction of its maximum counts as zero (ratio reported as NaN).

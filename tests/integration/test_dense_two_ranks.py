@@ -1,4 +1,4 @@
-"""bie_mpi.solve.dense.DenseSystem on two ranks (mpirun): assembled straight into ScaLAPACK's block-cyclic
+"""bie_mpi.solvers.dense.DenseSystem on two ranks (mpirun): assembled straight into ScaLAPACK's block-cyclic
 rows, solved, multiplied and condition-estimated against numpy on the same matrix; another process grid
 refused."""
 import textwrap
@@ -19,8 +19,8 @@ _TWO_RANKS = textwrap.dedent(
     petsc4py.init([])
     from mpi4py import MPI
     from petsc4py import PETSc
-    from bie_mpi.solve import conditioning
-    from bie_mpi.solve.dense import DenseSystem
+    from bie_mpi.solvers import conditioning
+    from bie_mpi.solvers.dense import DenseSystem
     comm = MPI.COMM_WORLD
     n_el, dof = 101, 2
     n = n_el * dof

@@ -11,8 +11,8 @@ _spec = importlib.util.spec_from_file_location("bench_conditioning", _PATH)
 cond = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(cond)  # imports bie_mpi before numpy's BLAS / petsc4py are set up
 
-# cond1_rows is a lower bound "within a factor of a few" (solve.conditioning.cond1_rows); the project's
-# own check of that claim (tests/unit/solve/test_conditioning.py, random matrices) allows a factor of 10.
+# cond1_rows is a lower bound "within a factor of a few" (solvers.conditioning.cond1_rows); the project's
+# own check of that claim (tests/unit/solvers/test_conditioning.py, random matrices) allows a factor of 10.
 ESTIMATE_FACTOR = 10.0
 # The estimate may not exceed the exact value (it is a lower bound) beyond rounding.
 LOWER_BOUND_SLACK = 1e-9

@@ -16,8 +16,8 @@ SIZED = ("bie_mpi", "benchmarks", "postprocess")
 PRIVATE_CHECKED = ("bie_mpi", "benchmarks", "postprocess", "tests")
 # subpackage -> the bie_mpi subpackages it must not import from.
 FORBIDDEN = {
-    "bie_mpi.bem": ("bie_mpi.solve", "bie_mpi.results", "bie_mpi.app", "bie_mpi.config"),
-    "bie_mpi.solve": ("bie_mpi.bem", "bie_mpi.results", "bie_mpi.app", "bie_mpi.config"),
+    "bie_mpi.bem": ("bie_mpi.solvers", "bie_mpi.results", "bie_mpi.app", "bie_mpi.config"),
+    "bie_mpi.solvers": ("bie_mpi.bem", "bie_mpi.results", "bie_mpi.app", "bie_mpi.config"),
     "bie_mpi.results": ("bie_mpi.app",),
 }
 # Subpackages that import nothing of bie_mpi but themselves (not the package root either).

@@ -75,7 +75,7 @@ def _list(args, spec, base, folder, todo):
 
 def _task(args, spec, base, folder, todo, comm):
     from ...results.writer import OutputError
-    from ...solve.dense import SolveError
+    from ...solvers.dense import SolveError
     from .tasks import run_task
     if not 0 <= args.id < len(todo):
         if comm.rank == 0:

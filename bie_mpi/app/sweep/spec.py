@@ -10,7 +10,7 @@ Spec (YAML, see jobs/seed_figs.yaml):
 
 Grouping: a task is one point of the product of `vary`; it runs *every* friction value, because
 they share the operator (same mesh, material and frequency): the harmonics are assembled and
-factorised once (solve.harmonics.HarmonicSet, H_1 also unshifted for the no-contact run) and the
+factorised once (solvers.harmonics.HarmonicSet, H_1 also unshifted for the no-contact run) and the
 projection loop reruns per kτ. Each task writes its file atomically (results.writer.write), named by
 its varied values (task_name: inserting a value does not rename the others); it records the resolved
 case of every friction value, and a task counts as finished only when that record is what the spec

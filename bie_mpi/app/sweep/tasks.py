@@ -1,6 +1,6 @@
 """One sweep task: every friction value of the spec on one point of `vary`, sharing the operator.
 
-The harmonics are assembled and factorised once (solve.harmonics.HarmonicSet; H_1 also unshifted
+The harmonics are assembled and factorised once (solvers.harmonics.HarmonicSet; H_1 also unshifted
 for the no-contact curve) and the projection loop reruns per kτ; the task file is written atomically.
 """
 import os
@@ -11,8 +11,8 @@ import yaml
 from ... import config
 from ...results import writer
 from ...results.groups import contact_groups, no_contact_groups
-from ...solve import friction as fr
-from ...solve.harmonics import HarmonicSet
+from ...solvers import friction as fr
+from ...solvers.harmonics import HarmonicSet
 from ..drivers import log, no_contact
 from ..provenance import provenance
 from ..setting import Setting

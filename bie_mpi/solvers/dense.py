@@ -226,7 +226,7 @@ class DenseSystem:
 
     def cond1(self):
         """Lower-bound 1-norm condition estimate of the factorised H + s I (collective; 6 solves):
-        solve.conditioning.cond1_rows on the rows this rank holds."""
+        solvers.conditioning.cond1_rows on the rows this rank holds."""
         return conditioning.cond1_rows(self.block, self.rows, self.shift, self.solve, self.comm)
 
     def solve_checked(self, rhs):

@@ -1,11 +1,11 @@
-"""bie_mpi.solve.conditioning on one rank: the dense 1-norm condition estimate (LAPACK ?gecon), the
+"""bie_mpi.solvers.conditioning on one rank: the dense 1-norm condition estimate (LAPACK ?gecon), the
 distributed row estimator, and the one-line conditioning message."""
 import bie_mpi  # noqa: F401  (first: picks the PETSc build; mpi4py below)
 import numpy as np
 import pytest
 from mpi4py import MPI
 
-from bie_mpi.solve import conditioning
+from bie_mpi.solvers import conditioning
 
 
 def test_cond1_dense():

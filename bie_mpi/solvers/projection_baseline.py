@@ -1,8 +1,8 @@
 """The seed's plain fixed-point projection (forward–backward / Uzawa) for the friction law: the
 baseline against which benchmarks/projection_stability.py and
-tests/unit/solve/test_projection_stability.py measure the shipped Douglas–Rachford/Anderson loop
+tests/unit/solvers/test_projection_stability.py measure the shipped Douglas–Rachford/Anderson loop
 (friction.solve). Same units, time grid, slip
-rate and residual as solve.friction; γ = opts["step"], in the same units as the shipped step.
+rate and residual as solvers.friction; γ = opts["step"], in the same units as the shipped step.
 
 With the unshifted BIE per harmonic (a HarmonicSet built with zero shifts, S_k = H_k):
     Δû_k = H_k⁻¹ (p̂*_k + q̂_k),  y = H Δu − p*,  v̂_k = λ_k Δû_k,  q ← P_D(y − γ v)

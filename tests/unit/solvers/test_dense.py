@@ -1,4 +1,4 @@
-"""bie_mpi.solve.dense.DenseSystem on one rank: the direct solve is an in-place LU (no second n × n copy),
+"""bie_mpi.solvers.dense.DenseSystem on one rank: the direct solve is an in-place LU (no second n × n copy),
 and an iterative KSP from the options database keeps the operator intact (in-process, COMM_SELF).
 Two ranks: tests/integration/test_dense_two_ranks.py."""
 import bie_mpi  # noqa: F401  (first: picks the PETSc build)
@@ -10,7 +10,7 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
 
-from bie_mpi.solve.dense import DenseSystem  # noqa: E402
+from bie_mpi.solvers.dense import DenseSystem  # noqa: E402
 
 # A diagonally dominant complex 40 × 40 system: LU and GMRES both reach rounding level.
 N_EL, DOF = 20, 2

@@ -1,7 +1,7 @@
 """1-norm condition estimates of a factorised system and the one-line report naming its harmonic.
 
 `cond1_dense(a)`: LAPACK ?getrf + ?gecon of a whole matrix (tests and benchmarks);
-`cond1_rows(...)`: a distributed lower bound from a system's rows and solves (solve.dense.DenseSystem.cond1);
+`cond1_rows(...)`: a distributed lower bound from a system's rows and solves (solvers.dense.DenseSystem.cond1);
 `conditioning_message(...)`: the warning line. docs/reliability.md says where they are called.
 """
 import numpy as np

@@ -25,7 +25,7 @@ With the BIE per harmonic H_k Δû_k = p̂*_k + q̂_k and A(q) = v(q), the law i
 A monotone (Re λ_k ≥ 0 and radiation ≥ 0). Douglas–Rachford on z:
     q = P_D(z);  y = J_γA(2q − z);  z ← z + y − q,
 where J_γA needs, per harmonic, Δû_k = (H_k + γλ_k)⁻¹ (r̂_k + p̂*_k) and ŷ_k = H_k Δû_k − p̂*_k
-(factorised once: solve.harmonics). The fixed-point map is accelerated by Anderson mixing with a
+(factorised once: solvers.harmonics). The fixed-point map is accelerated by Anderson mixing with a
 restart when the residual grows. Residual: max over elements and samples of |y − q| / g
 (g floored at G_FLOOR τ).
 """

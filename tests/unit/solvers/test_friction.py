@@ -13,9 +13,9 @@ petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
 
 from bie_mpi.config import build_case  # noqa: E402
-from bie_mpi.solve import friction  # noqa: E402
-from bie_mpi.solve.harmonics import HarmonicSet  # noqa: E402
-from bie_mpi.solve.friction import odd_orders  # noqa: E402
+from bie_mpi.solvers import friction  # noqa: E402
+from bie_mpi.solvers.harmonics import HarmonicSet  # noqa: E402
+from bie_mpi.solvers.friction import odd_orders  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.app.drivers import contact as _contact  # noqa: E402
 
@@ -123,7 +123,7 @@ def test_quasi_static_full_stick(quasi_static):
 
 
 def _static_solution(st):
-    from bie_mpi.solve.dense import DenseSystem
+    from bie_mpi.solvers.dense import DenseSystem
     op = st.operator(0)                                      # the static operator, whatever k2a
     sys_ = DenseSystem(COMM, st.mesh.n, 2, op.block, real_problem=True)
     sys_.factor()
@@ -179,7 +179,7 @@ def test_small_friction_gives_no_contact_and_friction_lowers_sif():
         assert state["converged"]
         peaks.append(grid.peak(grid.to_samples(st.sif(state["du_hat"])[0])))
     hset.destroy()
-    from bie_mpi.solve.dense import DenseSystem
+    from bie_mpi.solvers.dense import DenseSystem
     op = st.operator(1)
     sys_ = DenseSystem(COMM, st.mesh.n, 2, op.block, real_problem=False)
     sys_.factor()

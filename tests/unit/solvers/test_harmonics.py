@@ -1,4 +1,4 @@
-"""bie_mpi.solve.harmonics.HarmonicSet on one rank (COMM_SELF), small penny (n_front 32, 2 band rings:
+"""bie_mpi.solvers.harmonics.HarmonicSet on one rank (COMM_SELF), small penny (n_front 32, 2 band rings:
 23 quarter elements): apply against direct numpy solves of H_k + shift_k I, the impedance closure of
 unresolved harmonics, the shared rows at k2a = 0, and solve_free."""
 import bie_mpi  # noqa: F401  (first: picks the PETSc build)
@@ -12,9 +12,9 @@ from mpi4py import MPI  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.bem.operator import Operator  # noqa: E402
 from bie_mpi.config import build_case  # noqa: E402
-from bie_mpi.solve import friction  # noqa: E402
-from bie_mpi.solve.friction import odd_orders  # noqa: E402
-from bie_mpi.solve.harmonics import HarmonicSet  # noqa: E402
+from bie_mpi.solvers import friction  # noqa: E402
+from bie_mpi.solvers.friction import odd_orders  # noqa: E402
+from bie_mpi.solvers.harmonics import HarmonicSet  # noqa: E402
 
 COMM = MPI.COMM_SELF
 MESH = {"n_front": 32, "band_rings": 2}
