@@ -23,7 +23,7 @@ import sys
 import time
 
 from ..config.validate import short_repr
-from ..runtime import errors, faults, petsc_options, signals
+from ..runtime import errors, faults, logs, petsc_options, signals
 
 # Elements per shear wavelength (2π/(k2a·h), h = √(max element area)/a) below which the mesh does
 # not resolve the wave at the requested frequency: warned, not refused.
@@ -166,14 +166,17 @@ def _solve(case, comm):
     """Run the case; exit status 0, 3 (not converged) or 1 (every rank taken down)."""
     from ..results import writer
     from ..solvers.dense import SolveError
-    from .drivers import NotConverged, run
+    from .api import run_case
     try:
         faults.inject(comm)
-        run(case, comm)
-    except NotConverged as exc:  # raised on every rank after the file was written
-        if comm.rank == 0:
-            _error(exc)
-        return 3
+        result = run_case(case, comm, output=case["output"]["path"])
+        if not comm.bcast(result is None or result.convergence is None or result.convergence["converged"], root=0):
+            if comm.rank == 0:
+                c = case["contact"]
+                _error(f"the friction loop did not reach contact.tol = {c['tol']:g} in contact.max_iter = "
+                       f"{c['max_iter']} iterations; last state written with converged = false to "
+                       f"{case['output']['path']}")
+            return 3
     except SolveError as exc:  # raised on every rank alike, before any file was written
         if comm.rank == 0:
             _error(f"{exc}; no output written")
@@ -193,6 +196,7 @@ def _solve(case, comm):
 
 def main(argv=None):
     args, petsc_args = _parse(argv)
+    logs.console()
     signals.install_signal_handlers()
     comm, path = None, None
     try:

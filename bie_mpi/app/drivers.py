@@ -13,36 +13,36 @@ import time
 import numpy as np
 from petsc4py import PETSc
 
-from ..results import writer
+from ..runtime.logs import LOGGER
+from ..runtime.petsc_log import event
 from ..results.groups import contact_groups, no_contact_groups
 from ..solvers import dense, friction
 from ..solvers.harmonics import factor_checked
-from .provenance import provenance
 from .setting import Setting
 
 
-class NotConverged(RuntimeError):
-    """The projection loop stopped at max_iter; the last state was written with converged = false."""
-
-
 def log(comm, msg):
+    """A progress line on rank 0 (the `bie_mpi` logger, runtime.logs)."""
     if comm.rank == 0:
-        print(f"bie_mpi: {msg}", flush=True)
+        LOGGER.info(msg)
 
 
 def free_solve(st, comm):
     """Δu (N, 2) of the faces free of each other on st's mesh, and the timing of its phases."""
     op = st.operator()
     t0 = time.perf_counter()
-    system = dense.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=(st.k2a == 0))
+    with event("BIE_Assembly"):
+        system = dense.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=(st.k2a == 0))
     comm.Barrier()
     t1 = time.perf_counter()
     log(comm, f"assembled {system.n}x{system.n} in {t1 - t0:.2f} s")
-    cond = factor_checked(system, 1, comm)
+    with event("BIE_Factor"):
+        cond = factor_checked(system, 1, comm)
     comm.Barrier()
     t2 = time.perf_counter()
     log(comm, f"factorised in {t2 - t1:.2f} s (1-norm condition estimate {cond:.3g})")
-    du = system.solve_checked(op.load(1.0))[0].reshape(-1, 2)
+    with event("BIE_Solve"):
+        du = system.solve_checked(op.load(1.0))[0].reshape(-1, 2)
     t3 = time.perf_counter()
     system.destroy()
     return du, {"assembly": t1 - t0, "factorisation": t2 - t1, "lu": system.lu_seconds,
@@ -60,7 +60,9 @@ def no_contact(st, comm):
         t0 = time.perf_counter()
         du_coarse = free_solve(st.coarse, comm)[0]
         timing["richardson_coarse"] = time.perf_counter() - t0
-    return no_contact_groups(st, du, du_coarse), timing
+    with event("BIE_SIFs"):
+        groups = no_contact_groups(st, du, du_coarse)
+    return groups, timing
 
 
 def contact(st, comm):
@@ -70,17 +72,19 @@ def contact(st, comm):
     log(comm, f"contact: g = k_tau q_n / tau = {g:.6g}, {c['harmonics']} odd harmonics "
               f"(k <= {2 * c['harmonics'] - 1}), step {c['step']:g}, Anderson memory {c['anderson']}")
     t0 = time.perf_counter()
-    grid, hset = st.contact_set(comm, log=lambda m: print(f"bie_mpi: {m}", flush=True))
+    grid, hset = st.contact_set(comm, log=LOGGER.info)
     t1 = time.perf_counter()
     log(comm, f"projection loop on {grid.nt} time samples per period")
-    state = friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: log(comm, m))
+    with event("BIE_FrictionLoop"):
+        state = friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: log(comm, m))
     t2 = time.perf_counter()
     timing = {"assembly": hset.timing["assembly"], "factorisation": hset.timing["factorisation"],
               "setup": t1 - t0, "solve": t2 - t1, "iteration": (t2 - t1) / max(1, state["iterations"] if state else 1)}
     hset.destroy()
     if comm.rank != 0:
         return None, timing
-    groups = contact_groups(st, grid, state, g)
+    with event("BIE_SIFs"):
+        groups = contact_groups(st, grid, state, g)
     energy = groups["energy"][1]
     log(comm, f"friction loop: {state['iterations']} iterations, residual {state['history'][-1]:.3e}, "
               f"{'converged' if state['converged'] else 'NOT converged'}; energy in {energy['work_in']:.6g} = "
@@ -104,25 +108,4 @@ def solve_case(case, comm):
     a = groups["sif"][1]
     log(comm, f"K_II/K_st(β=0) = {a['KII_max_over_static_beta0']:.6f}, "
               f"K_III/K_st(β=90°) = {a['KIII_max_over_static_beta90']:.6f}; total {timing['total']:.2f} s")
-    return groups
-
-
-def run(case, comm):
-    """Solve and write the output file on rank 0; raise NotConverged (every rank) after writing it."""
-    groups = solve_case(case, comm)
-    converged, failed = True, None
-    if comm.rank == 0:
-        converged = bool(groups.get("convergence", ({}, {"converged": True}))[1]["converged"])
-        try:
-            writer.write(case["output"]["path"], provenance(case, comm), groups)
-            log(comm, f"wrote {case['output']['path']}")
-        except writer.OutputError as exc:
-            failed = str(exc)
-    converged, failed = comm.bcast((converged, failed), root=0)
-    if failed:
-        raise writer.OutputError(failed)     # on every rank
-    if not converged:
-        raise NotConverged(f"the friction loop did not reach contact.tol = {case['contact']['tol']:g} in "
-                           f"contact.max_iter = {case['contact']['max_iter']} iterations; last state written "
-                           f"with converged = false to {case['output']['path']}")
     return groups

@@ -8,6 +8,20 @@ from .schema import CaseError
 from .validate import key_name, short_repr, validate
 
 
+def override(key, value):
+    """The `section.key=value` text that sets `key` to the Python value `value` (YAML flow style)."""
+    return f"{key}={yaml.safe_dump(value, default_flow_style=True).splitlines()[0]}"
+
+
+def override_items(overrides):
+    """`--set` texts from {"section.key": value} or ["section.key=value", ...] (None: none)."""
+    if not overrides:
+        return []
+    if isinstance(overrides, dict):
+        return [override(k, v) for k, v in overrides.items()]
+    return list(overrides)
+
+
 def apply_override(raw, item):
     """Apply one `section.key=value` override (value parsed as YAML) to the raw case dict."""
     if "=" not in item:

@@ -94,7 +94,7 @@ CONTACT = {
     "step": (1.0, float, lambda v: 1e-4 <= v <= 1e4, "Douglas-Rachford step gamma [mu/a per radian], 1e-4..1e4"),
     "min_ppw": (10.0, float, lambda v: 0 <= v <= 100, "elements per wavelength below which a harmonic takes the impedance closure, 0..100"),
     "anderson": (5, int, lambda v: 0 <= v <= 50, "Anderson mixing memory (0 = plain iteration), 0..50"),
-    "report_every": (1, int, lambda v: v >= 1, "print the residual every n-th iteration, >= 1"),
+    "report_every": (50, int, lambda v: v >= 1, "print the residual every n-th iteration (and the last), >= 1"),
 }
 
 

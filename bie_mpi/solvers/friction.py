@@ -160,7 +160,7 @@ def solve(hset, grid, n_el, g, opts, comm, log):
                 stop = True
             else:
                 history.append(res)
-                if it % opts["report_every"] == 0 or res < opts["tol"]:
+                if it % opts["report_every"] == 0 or res < opts["tol"] or it == opts["max_iter"]:
                     log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")
                 state = {"du_hat": du_hat.reshape(K, n_el, 2), "q": q, "y": y, "history": np.array(history)}
                 converged = res < opts["tol"]

@@ -11,12 +11,13 @@ friction.TimeGrid.rate) are fixed for the whole run, so the same factorisations 
 projection iteration and every friction value. With γ = 0, S_k = H_k.
 At k2a = 0 every H_k is the static operator: its block is assembled once and reused.
 """
-import sys
 import time
 
 import numpy as np
 
 from ..runtime.errors import one_line
+from ..runtime.logs import LOGGER
+from ..runtime.petsc_log import event
 from .conditioning import conditioning_message
 from .dense import DenseSystem, SolveError
 
@@ -32,7 +33,7 @@ def factor_checked(system, order, comm):
     cond = system.cond1()
     msg = conditioning_message(order, cond)
     if msg and comm.rank == 0:
-        print(f"bie_mpi: {msg}", file=sys.stderr, flush=True)
+        LOGGER.warning(msg)
     return cond
 
 
@@ -84,11 +85,13 @@ class HarmonicSet:
         for j in self.mine:
             op = ops[j]
             t0 = time.perf_counter()
-            sys_ = DenseSystem(self.group, n_el, 2, op.block, real_problem=(op.k2a == 0), shift=complex(shifts[j]),
-                               rows_from=last[1] if last and last[0] == op.k2a else None)
+            with event("BIE_Assembly"):
+                sys_ = DenseSystem(self.group, n_el, 2, op.block, real_problem=(op.k2a == 0),
+                                   shift=complex(shifts[j]), rows_from=last[1] if last and last[0] == op.k2a else None)
             last = (op.k2a, sys_)
             t1 = time.perf_counter()
-            self.condition[self.orders[j]] = factor_checked(sys_, self.orders[j], self.group)
+            with event("BIE_Factor"):
+                self.condition[self.orders[j]] = factor_checked(sys_, self.orders[j], self.group)
             self.timing["assembly"] += t1 - t0
             self.timing["factorisation"] += time.perf_counter() - t1
             self.per_harmonic[self.orders[j]] = {"assembly": t1 - t0, "lu": sys_.lu_seconds, "unknowns": sys_.n,
@@ -116,7 +119,8 @@ class HarmonicSet:
         part, error = {}, None
         for j, sys_ in self.systems.items():
             try:
-                part[j] = sys_.solve_checked(rhs[j])
+                with event("BIE_Solve"):
+                    part[j] = sys_.solve_checked(rhs[j])
             except SolveError as exc:
                 error = f"harmonic k = {self.orders[j]}: {exc}"
                 break

@@ -8,6 +8,7 @@ Commands: `list SPEC [--dry-run | --count]`, `task SPEC ID` (under mpirun),
 import argparse
 import sys
 
+from ...runtime import logs
 from .estimate import estimate
 from .merge import merge
 from .runner import parse_ids, run_all
@@ -111,6 +112,7 @@ def _checked(args):
 
 def main(argv=None):
     args = _parser().parse_args(argv)
+    logs.console()
     comm, verdict = _checked(args)
     if isinstance(verdict, str):
         if comm is None or comm.rank == 0:

@@ -159,7 +159,7 @@ def task_case(base, params, friction, frictions=(), contact=None):
         section = raw.get("contact")
         raw["contact"] = {**(section if isinstance(section, dict) else {}), **(contact or {}), FRICTION_KEY: friction}
     for key, value in params.items():
-        config.apply_override(raw, f"{key}={yaml.safe_dump(value, default_flow_style=True).splitlines()[0]}")
+        config.apply_override(raw, config.override(key, value))
     if friction is None:
         raw["contact"] = None
     return config.validate(raw, as_contact=friction is None and any(f is not None for f in frictions))
