@@ -15,15 +15,20 @@ import numpy as np
 
 from h5input import InputError, open_h5
 
+from bie_mpi.results.layout import GENERATED
+
 PROG = "compare_runs"
 # Groups whose values are measurements of the run, not results.
 SKIP = ("timing",)
+# Dimension scales without values of their own (an index 0..n-1) are the file's labels, not results:
+# bie_mpi.results.layout.GENERATED.
 
 
 def _datasets(f):
     out = {}
     f.visititems(lambda name, obj: out.__setitem__(name, obj[()]) if isinstance(obj, h5py.Dataset) else None)
-    return {k: v for k, v in out.items() if k.split("/")[0] not in SKIP and np.issubdtype(np.asarray(v).dtype, np.number)}
+    return {k: v for k, v in out.items() if k.split("/")[0] not in SKIP and k.split("/")[-1] not in GENERATED
+            and np.issubdtype(np.asarray(v).dtype, np.number)}
 
 
 def _attrs(f):

@@ -49,6 +49,11 @@ DEBIAN_CORE=(python3-petsc4py-complex python3-petsc4py-real python3-mpi4py pytho
              python3-matplotlib python3-yaml python3-scipy python3-venv
              python3-setuptools python3-wheel)
 DEBIAN_TEST=(python3-pytest python3-mpmath python3-hypothesis)
+# The xarray view of the output files (bie_mpi.results.xarray_view, Result.to_xarray, the file-layout tests):
+# optional for the solver, installed by the set-up. Their PyPI fallbacks (pinned to Debian 12's versions)
+# need numpy and pandas, kept at the installed versions by the constraints; a failed fallback only warns
+# (the xarray tests then skip).
+DEBIAN_XARRAY=(python3-xarray python3-h5netcdf)
 # SLURM for tests/integration/test_slurm.py (a one-node cluster on localhost, scripts/slurm_localhost.sh); installed
 # with the rest when missing (root only); if Debian has none of them the test skips (not fatal here).
 DEBIAN_SLURM=(slurm-wlm munge libpmix-dev)
@@ -59,9 +64,13 @@ declare -A PIP_FALLBACK=(
     [python3-hypothesis]='hypothesis>=6.60,<7'
     [python3-wheel]='wheel>=0.38,<0.46'
     [python3-setuptools]='setuptools>=64,<76'
+    [python3-xarray]='xarray==2023.1.0'
+    [python3-h5netcdf]='h5netcdf==1.1.0'
 )
 declare -A IMPORT_NAME=([python3-pytest]=pytest [python3-mpmath]=mpmath
-                        [python3-hypothesis]=hypothesis [python3-wheel]=wheel)
+                        [python3-hypothesis]=hypothesis [python3-wheel]=wheel
+                        [python3-xarray]=xarray [python3-h5netcdf]=h5netcdf)
+is_optional() { printf '%s\n' "${DEBIAN_XARRAY[@]}" | grep -qxF "$1"; }
 
 # --------------------------------------------------------------------------
 # 1. Route choice
@@ -108,7 +117,16 @@ pkg_available() {
     [ -n "$c" ] && [ "$c" != "(none)" ]
 }
 
-PIP_EXTRA=()   # PyPI fallbacks to install into the venv
+PIP_EXTRA=()      # PyPI fallbacks to install into the venv
+PIP_OPTIONAL=()   # the same for DEBIAN_XARRAY: a failure warns
+add_fallback() {  # $1 = Debian package with a PyPI fallback
+    local spec=${PIP_FALLBACK[$1]}
+    if is_optional "$1"; then
+        printf '%s\n' "${PIP_OPTIONAL[@]:-}" | grep -qxF "$spec" || PIP_OPTIONAL+=("$spec")
+    else
+        printf '%s\n' "${PIP_EXTRA[@]:-}" | grep -qxF "$spec" || PIP_EXTRA+=("$spec")
+    fi
+}
 if [ "$ROUTE" = cluster ]; then
     log "route: cluster module -- $PY already imports petsc4py.PETSc (PETSC_DIR=${PETSC_DIR:-<unset>})"
 else
@@ -117,7 +135,7 @@ else
     [ -x "$PY" ] || die "no petsc4py-capable python3 on PATH and no /usr/bin/python3"
     log "route: Debian packages with $PY"
     missing=()
-    for p in "${DEBIAN_CORE[@]}" "${DEBIAN_TEST[@]}" "${DEBIAN_SLURM[@]}"; do
+    for p in "${DEBIAN_CORE[@]}" "${DEBIAN_TEST[@]}" "${DEBIAN_XARRAY[@]}" "${DEBIAN_SLURM[@]}"; do
         pkg_installed "$p" || missing+=("$p")
     done
     core_ok=1; debian_imports_ok || core_ok=0
@@ -136,7 +154,7 @@ else
                 to_install+=("$p")
             elif [ -n "${PIP_FALLBACK[$p]:-}" ]; then
                 warn "Debian has no package $p: will pip-install '${PIP_FALLBACK[$p]}' into the venv"
-                PIP_EXTRA+=("${PIP_FALLBACK[$p]}")
+                add_fallback "$p"
             elif printf '%s\n' "${DEBIAN_SLURM[@]}" | grep -qxF "$p"; then
                 warn "Debian has no package $p: the SLURM test (tests/integration/test_slurm.py) will skip"
             else
@@ -151,13 +169,13 @@ else
         debian_imports_ok || die "Debian packages installed but petsc4py/mpi4py/h5py/yaml/scipy/matplotlib still fail to import under both PETSC_DIRs"
     elif [ "$core_ok" -eq 0 ]; then
         echo "[setup] ERROR: the Debian PETSc stack is missing and we are not root. Ask an admin to run:" >&2
-        echo "  sudo apt-get update && sudo apt-get install -y ${DEBIAN_CORE[*]} ${DEBIAN_TEST[*]} ${DEBIAN_SLURM[*]}" >&2
+        echo "  sudo apt-get update && sudo apt-get install -y ${DEBIAN_CORE[*]} ${DEBIAN_TEST[*]} ${DEBIAN_XARRAY[*]} ${DEBIAN_SLURM[*]}" >&2
         exit 1
     else
         # Not root, core stack fine, only test/build helpers missing: PyPI fallbacks.
         for p in "${missing[@]}"; do
             if [ -n "${PIP_FALLBACK[$p]:-}" ]; then
-                PIP_EXTRA+=("${PIP_FALLBACK[$p]}")
+                add_fallback "$p"
             else
                 warn "Debian package $p is not installed (not root; continuing)"
             fi
@@ -191,7 +209,7 @@ VPY="$VENV/bin/python"
 CONSTRAINTS="$VENV/bie_mpi-constraints.txt"
 (cd / && "$VPY" - <<'PYEOF') > "$CONSTRAINTS"
 import importlib.metadata as md
-for name in ("numpy", "scipy", "h5py", "mpi4py", "petsc4py", "matplotlib", "PyYAML"):
+for name in ("numpy", "scipy", "h5py", "mpi4py", "petsc4py", "matplotlib", "PyYAML", "pandas"):
     try:
         print(f"{name}=={md.version(name)}")
     except md.PackageNotFoundError:
@@ -205,17 +223,19 @@ if ! (cd / && "$VPY" -c 'import setuptools, wheel, sys; sys.exit(int(setuptools.
     "${PIP[@]}" install -q -c "$CONSTRAINTS" 'setuptools>=64,<76' 'wheel>=0.38'
 fi
 
-# Test tools: Debian's if visible, else the PyPI fallbacks.
-for p in "${DEBIAN_TEST[@]}"; do
+# Test tools and the xarray view: Debian's if visible, else the PyPI fallbacks.
+for p in "${DEBIAN_TEST[@]}" "${DEBIAN_XARRAY[@]}"; do
     mod=${IMPORT_NAME[$p]}
-    if ! (cd / && "$VPY" -c "import $mod" 2>/dev/null); then
-        spec=${PIP_FALLBACK[$p]}
-        printf '%s\n' "${PIP_EXTRA[@]:-}" | grep -qxF "$spec" || PIP_EXTRA+=("$spec")
-    fi
+    (cd / && "$VPY" -c "import $mod" 2>/dev/null) || add_fallback "$p"
 done
 if [ ${#PIP_EXTRA[@]} -gt 0 ]; then
     log "+ pip install -c $CONSTRAINTS ${PIP_EXTRA[*]}"
     "${PIP[@]}" install -q -c "$CONSTRAINTS" "${PIP_EXTRA[@]}"
+fi
+if [ ${#PIP_OPTIONAL[@]} -gt 0 ]; then
+    log "+ pip install -c $CONSTRAINTS ${PIP_OPTIONAL[*]} (optional: the xarray view)"
+    "${PIP[@]}" install -q -c "$CONSTRAINTS" "${PIP_OPTIONAL[@]}" \
+        || warn "pip could not install ${PIP_OPTIONAL[*]}: Result.to_xarray and the xarray tests are unavailable (they skip)"
 fi
 
 # The project itself: editable, no deps, no isolated build env (so no PyPI access).
@@ -300,6 +320,11 @@ install_wrapper "$VENV/bin/mpirun"
 # --------------------------------------------------------------------------
 log "+ $VPY -c 'import bie_mpi'"
 (cd / && "$VPY" -c 'import bie_mpi, sys; print("[setup]   bie_mpi", bie_mpi.__version__, "from", bie_mpi.__file__)')
+if xr_where=$(cd / && "$VPY" -c 'import os, xarray, h5netcdf; print("xarray", xarray.__version__, "h5netcdf", h5netcdf.__version__, "from", os.path.dirname(os.path.dirname(xarray.__file__)))' 2>/dev/null); then
+    log "xarray view: $xr_where"
+else
+    warn "xarray / h5netcdf do not import in the venv: Result.to_xarray and the xarray tests are unavailable (optional)"
+fi
 
 HELLO=$(mktemp --suffix=.py)
 cat > "$HELLO" <<'PYEOF'

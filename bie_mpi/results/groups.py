@@ -2,7 +2,9 @@
 
 Internally lengths are in a, tractions in τ, Δu in τa/μ: Δu is scaled by τa/μ, tractions by τ,
 K by τ√a. `st` is the problem set-up (app.setting.Setting: mesh, stations, static SIFs, scales).
-The layout these groups make in the file is documented in results.writer.
+The layout these groups make in the file (every dataset's dims, units, description) is results.layout,
+summed up in results.writer; the contact /sif group repeats orders and theta, the coordinates of its
+harmonics and samples, so that it is labelled on its own.
 """
 import numpy as np
 
@@ -72,7 +74,8 @@ def contact_groups(st, grid, state, g):
                   "slip_over_static_centre": slip / static_centre_slip(st.b / st.a, st.mat.nu)},
                  {"unit_t": "s" if omega > 0 else "rad (k2a = 0: quasi-static, time is the load phase)"}),
         "sif": sif_group(st, ratio_to_static(k_max[0], st.static[0]), ratio_to_static(k_max[1], st.static[1]),
-                         {"KII_hat": k_hat[0], "KIII_hat": k_hat[1], "KII_t": k_t[0], "KIII_t": k_t[1]}),
+                         {"KII_hat": k_hat[0], "KIII_hat": k_hat[1], "KII_t": k_t[0], "KIII_t": k_t[1],
+                          "orders": grid.orders, "theta": grid.theta}),
         "convergence": ({"history": state["history"]},
                         {"iterations": state["iterations"], "converged": state["converged"],
                          "residual": state["history"][-1], "tol": c["tol"]}),

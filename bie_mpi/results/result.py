@@ -23,13 +23,16 @@ class Result:
     def from_file(cls, path):
         """The Result stored in an output file of `python -m bie_mpi` (or of Result.write)."""
         import h5py
+        from .layout import GENERATED
+
+        def visit(name, obj):
+            if isinstance(obj, h5py.Group):
+                data = {k: v[()] for k, v in obj.items() if isinstance(v, h5py.Dataset) and k not in GENERATED}
+                if data or len(obj.attrs):
+                    groups[name] = (data, dict(obj.attrs))
+
+        groups = {}
         with h5py.File(path, "r") as f:
-            groups = {}
-            def visit(name, obj):
-                if isinstance(obj, h5py.Group) and any(isinstance(v, h5py.Dataset) for v in obj.values()) or (
-                        isinstance(obj, h5py.Group) and len(obj.attrs)):
-                    groups[name] = ({k: v[()] for k, v in obj.items() if isinstance(v, h5py.Dataset)},
-                                    dict(obj.attrs))
             f.visititems(visit)
             attrs = dict(f.attrs)
         return cls(yaml.safe_load(attrs["case"]), groups, attrs)

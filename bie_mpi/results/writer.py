@@ -1,21 +1,37 @@
 """HDF5 writer (rank 0): results, mesh and provenance, written to a temporary name and renamed,
 so a file under the final name is always complete.
 
-Layout: root attrs bie_mpi_version, case (resolved YAML), petsc_version, scalar_type, mpi_size;
-/mesh/centroids (N, 2) [m], /mesh/areas (N,) [m²]; /solution/du (N, 2) complex Δu amplitude [m];
-/sif/beta_deg (M,), /sif/KII, /sif/KIII (M,) complex amplitudes [Pa √m], /sif/KII_over_static,
-/sif/KIII_over_static (M,) = max over the period |K| / |K_static| (NaN where K_static = 0) with
-attrs KII_max_over_static_beta0, KIII_max_over_static_beta90; /timing attrs (seconds).
+Layout (every dataset's dims, units and description: results.layout, applied here): root attrs
+bie_mpi_version, case (resolved YAML), petsc_version, scalar_type, mpi_size; /mesh/centroids (N, 2)
+[m], /mesh/areas (N,) [m²]; /solution/du (N, 2) complex Δu amplitude [m]; /sif/beta_deg (M,),
+/sif/KII, /sif/KIII (M,) complex amplitudes [Pa √m], /sif/KII_over_static, /sif/KIII_over_static (M,)
+= max over the period |K| / |K_static| (NaN where K_static = 0) with attrs KII_max_over_static_beta0,
+KIII_max_over_static_beta90; /timing attrs (seconds).
 Contact runs instead of /solution/du: /solution/du_hat (K, N, 2) and orders (K,), attr g_over_tau;
 /time/t, /time/theta (Nt,), /time/slip, /time/traction (Nt, N, 2) [m, Pa],
-/time/slip_over_static_centre; /sif/KII_hat (K, M), /sif/KII_t, /sif/KIII_t (Nt, M);
-/convergence (dataset history; attrs iterations, converged, residual, tol); /energy attrs.
+/time/slip_over_static_centre; /sif/KII_hat (K, M), /sif/KII_t, /sif/KIII_t (Nt, M), with orders and
+theta; /convergence (dataset history; attrs iterations, converged, residual, tol); /energy attrs.
+
+Each dataset of the layout carries attrs `units` and `description`, and HDF5 dimension scales in its
+own group name its axes (beta, element, component, order, time, iteration; k2a in a merged sweep
+curve), so `xarray.open_dataset(path, group="sif", engine="h5netcdf")` gives labelled arrays: a
+dimension is a netCDF "dimension but not variable" scale (`component` holds the labels x1, x2; k2a is
+the curve's own dataset), and a dataset's coordinates along it (beta_deg, orders, theta, t) are named
+in its `coordinates` attribute. A dataset outside the layout, or whose shape does not fit it, is
+stored as given, without dimension scales; data named like a dimension scale (a file read back by
+results.result.Result.from_file) is not stored twice: the scale is made again from the layout.
 """
 import io
+import itertools
 import os
 
 import h5py
 import numpy as np
+
+from . import layout
+
+# What netCDF4 writes as the NAME of a dimension scale that is not a variable (h5netcdf, netCDF-C).
+NOT_A_VARIABLE = b"This is a netCDF dimension but not a netCDF variable."
 
 
 class OutputError(RuntimeError):
@@ -71,7 +87,7 @@ def claim(path):
                     pid = int(fh.read().strip() or 0)
             except (OSError, ValueError):
                 pid = 0
-            if pid and pid != os.getpid() and _alive(pid):
+            if pid > 0 and pid != os.getpid() and _alive(pid):
                 return f"output.path = {path!r}: another run (PID {pid}) is writing it; wait for it or choose another path"
             try:
                 os.remove(lock)
@@ -142,12 +158,13 @@ def write(path, attrs, groups):
     with h5py.File(buf, "w") as f:
         for k, v in attrs.items():
             f.attrs[k] = v
+        dim_ids = itertools.count()
         for name, (data, gattrs) in groups.items():
             g = f.create_group(name)
-            for k, v in data.items():
-                g.create_dataset(k, data=np.asarray(v))
+            dsets = {k: g.create_dataset(k, data=np.asarray(v)) for k, v in data.items() if k not in layout.GENERATED}
             for k, v in gattrs.items():
                 g.attrs[k] = v
+            describe(g, dsets, gattrs, dim_ids)
     tmp = f"{path}.tmp-{os.getpid()}"
     try:
         with open(tmp, "wb") as fh:
@@ -161,3 +178,47 @@ def write(path, attrs, groups):
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+def describe(g, dsets, gattrs, dim_ids):
+    """Attrs units and description (results.layout) on the datasets `dsets` {name: h5py dataset} of
+    group `g`, and a dimension scale per named dimension attached to them; `dim_ids` numbers the
+    scales across the file (_Netcdf4Dimid). Dimension-only names given as data were dropped (they are
+    made here again: a file read back and written again keeps its layout)."""
+    sizes, labelled = {}, {}
+    for k, d in dsets.items():
+        e = layout.entry(k, gattrs)
+        if e is None:
+            continue
+        d.attrs["units"], d.attrs["description"] = e.units, e.description
+        fits = len(e.dims) == d.ndim and all(sizes.get(n, s) == s for n, s in zip(e.dims, d.shape))
+        if fits:
+            sizes.update(zip(e.dims, d.shape))
+            labelled[k] = e.dims
+    scales = {n: _scale(g, n, size, dsets, next(dim_ids)) for n, size in sizes.items()}
+    for k, dims in labelled.items():
+        for axis, n in enumerate(dims):
+            if dsets[k] != scales[n]:
+                dsets[k].dims[axis].attach_scale(scales[n])
+        coords = layout.coordinates(k, dsets)
+        if coords:
+            dsets[k].attrs["coordinates"] = " ".join(coords)
+
+
+def _scale(g, name, size, dsets, dim_id):
+    """The dimension scale `name` (length `size`) of group `g`: its own dataset when the group holds one
+    of that name, else a string coordinate of the dimension's labels, else a dimension-only scale."""
+    labels = layout.DIMS[name].labels
+    if name in dsets:
+        scale = dsets[name]
+        scale.make_scale(name)
+    elif labels is not None and len(labels) == size:
+        scale = g.create_dataset(name, data=np.array(labels, dtype=object), dtype=h5py.string_dtype())
+        scale.make_scale(name)
+    else:
+        scale = g.create_dataset(name, shape=(size,), dtype=">f4")   # no data stored: netCDF's own form
+        scale.make_scale(NOT_A_VARIABLE + b"%10d" % size)
+    if name not in dsets:
+        scale.attrs["units"], scale.attrs["description"] = layout.dimension(name)
+    scale.attrs["_Netcdf4Dimid"] = np.int32(dim_id)
+    return scale

@@ -8,7 +8,9 @@ without the varied keys); one group per curve `/curves/a_over_b=X[/key=value...]
 datasets k2a, KII_over_static_beta0, KIII_over_static_beta90, task, converged and attrs b_over_a,
 `case` (the curve's first task's resolved case) and `differs` (YAML: the dotted keys where that case
 differs from base_case, other than load.k2a). A varied key other than load.k2a, crack.a, crack.b with
-more than one value adds a `key=value` level to the curve's path.
+more than one value adds a `key=value` level to the curve's path. The writer labels each curve
+(results.layout): k2a is the dimension scale of the curve's datasets (units "1", like the ratios), so
+`xarray.open_dataset(out, group="curves/a_over_b=1/k_tau=0.3", engine="h5netcdf")` indexes them by k2a.
 """
 import os
 

@@ -11,6 +11,7 @@ import h5py
 import numpy as np
 import pytest
 
+from bie_mpi.results import layout
 from bie_mpi.results import writer as output
 from bie_mpi.runtime import signals
 
@@ -36,14 +37,16 @@ def _dead_pid():
 
 
 def test_write_layout_round_trip(tmp_path):
-    """Root attrs, one group per entry, its datasets (values, shapes, dtypes) and its attrs, as given."""
+    """Root attrs, one group per entry, its datasets (values, shapes, dtypes) and its attrs, as given;
+    besides them only the dimension scales of results.layout (tests/unit/results/test_file_layout.py)."""
     path = tmp_path / "r.h5"
     output.write(str(path), ATTRS, GROUPS)
     with h5py.File(path, "r") as f:
         assert dict(f.attrs) == ATTRS
         assert set(f) == set(GROUPS)
         for name, (data, attrs) in GROUPS.items():
-            assert set(f[name]) == set(data), name
+            assert set(f[name]) - set(data) <= set(layout.GENERATED), name
+            assert set(f[name]) >= set(data), name
             for key, value in data.items():
                 got = f[name][key][()]
                 want = np.asarray(value)
