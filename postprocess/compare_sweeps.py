@@ -12,8 +12,9 @@ import sys
 
 import numpy as np
 
-from figs3to6 import load
 from h5input import InputError, fail
+from sweep_curves import by_aspect
+from sweep_curves import load as load_curves
 
 PROG = "compare_sweeps"
 # k2a values of two sweeps match to this (both are start + i·step in double precision).
@@ -40,6 +41,11 @@ def compare(a, b):
                 rows.append((ab, f, name, float(rel[worst]), float(k2a[worst]),
                              float(np.nanmax(low)) if len(low) else float("nan"), len(ia)))
     return rows
+
+
+def load(path):
+    """{a/b: {friction: dict of arrays}} of a merged sweep file without extra levels (sweep_curves)."""
+    return by_aspect(load_curves(path), path)
 
 
 def main(argv=None):

@@ -3,7 +3,7 @@
     python postprocess/figs3to6.py MERGED.h5 [--out DIR]
 
 MERGED.h5 is the output of `python -m bie_mpi.sweep merge SPEC OUT.h5` (groups
-/curves/a_over_b=X/<no_contact | k_tau=V>/{k2a, KII_over_static_beta0, KIII_over_static_beta90}).
+/curves/a_over_b=X[/key=value...]/<no_contact | k_tau=V>/{k2a, KII_over_static_beta0, KIII_over_static_beta90}).
 
   Fig. 3  |K_II / K_II^st| at beta = 0,   a/b = 1    fig3_KII_ab1.{png,pdf}
   Fig. 4  |K_III / K_III^st| at beta = 90, a/b = 1   fig4_KIII_ab1.{png,pdf}
@@ -11,123 +11,61 @@ MERGED.h5 is the output of `python -m bie_mpi.sweep merge SPEC OUT.h5` (groups
   Fig. 6  |K_III / K_III^st| at beta = 90, a/b = 2   fig6_KIII_ab2.{png,pdf}
 
 Curves as in the seed: 1 - without contact, 2 - k_tau = 0.02, 3 - k_tau = 0.3 (q_n = tau = 1);
-other friction values in the file are drawn too, numbered after them. A figure whose a/b is not in
-the file is skipped (with a line saying so). Points whose friction loop did not converge are drawn
-as open markers and reported. One figure per file; PNG at 120 dpi and PDF, into DIR (default: the
-folder of MERGED.h5). Prints every file written. Exit status 0 done, 2 bad input (one line on stderr).
+other friction values in the file are drawn too, numbered after them (and curves of extra levels,
+named in the legend). A figure whose a/b is not in the file is skipped (with a line saying so).
+Points whose friction loop did not converge are drawn as open markers and reported. One figure per
+file; PNG at 120 dpi and PDF, into DIR (default: the folder of MERGED.h5). Prints every file written.
+Exit status 0 done, 2 bad input (one line on stderr).
+These are plot_sweep.py's panels (plot_sweep.draw_separate) with the seed's numbering and file names;
+`plot_sweep.py MERGED.h5` draws any other a/b, quantity and friction choice.
 """
 import argparse
 import os
 import sys
 
-import numpy as np
-
-from h5input import InputError, fail, make_folder, open_h5
+from figure_files import report
+from h5input import InputError, fail, make_folder
+from plot_sweep import QUANTITIES, Panel, draw_separate, level_order, levels_text
+from sweep_curves import load as load_curves
+from sweep_curves import same_aspect, same_friction
 
 PROG = "figs3to6"
-# (figure number, a/b, dataset, y label, beta text, file stem)
-FIGURES = [
-    (3, 1.0, "KII_over_static_beta0", r"$|K_{II}\,/\,K_{II}^{\mathrm{st}}|$", r"$\beta = 0$", "fig3_KII_ab1"),
-    (4, 1.0, "KIII_over_static_beta90", r"$|K_{III}\,/\,K_{III}^{\mathrm{st}}|$", r"$\beta = 90^\circ$", "fig4_KIII_ab1"),
-    (5, 2.0, "KII_over_static_beta0", r"$|K_{II}\,/\,K_{II}^{\mathrm{st}}|$", r"$\beta = 0$", "fig5_KII_ab2"),
-    (6, 2.0, "KIII_over_static_beta90", r"$|K_{III}\,/\,K_{III}^{\mathrm{st}}|$", r"$\beta = 90^\circ$", "fig6_KIII_ab2"),
-]
+# (figure number, a/b, quantity (plot_sweep.QUANTITIES), file stem)
+FIGURES = [(3, 1.0, "KII", "fig3_KII_ab1"), (4, 1.0, "KIII", "fig4_KIII_ab1"),
+           (5, 2.0, "KII", "fig5_KII_ab2"), (6, 2.0, "KIII", "fig6_KIII_ab2")]
 # The seed's curve numbers; a/b values in the file match these to this tolerance.
 SEED_FRICTION = [None, 0.02, 0.3]
 AB_TOL = 1e-6
-STYLES = ["-", "--", "-.", ":"]
-MARKERS = ["o", "s", "^", "v", "D", "x"]
-DPI = 120
-FIGSIZE = (5.0, 3.6)   # inches: 600 x 432 px at 120 dpi
+FORMATS = ("png", "pdf")
 
 
-def _friction(label):
-    if label == "no_contact":
-        return None
-    if label.startswith("k_tau="):
-        return float(label.split("=", 1)[1])
-    raise InputError(f"unknown curve group {label!r} (expected no_contact or k_tau=V)")
+def seed_order(curves):
+    """Curves by their levels, then the seed's numbering of frictions first, the others by value."""
+    def rank(c):
+        seed = next((i for i, f in enumerate(SEED_FRICTION) if same_friction(f, c.friction)), None)
+        return (level_order(c.levels), 0 if seed is not None else 1, seed or 0, c.friction or 0.0)
+    return sorted(curves, key=rank)
 
 
-def load(path):
-    """{a/b: {friction (None = no contact): dict of arrays}} from a merged sweep file."""
-    with open_h5(path) as f:
-        if "curves" not in f or not len(f["curves"]):
-            raise InputError(f"{path}: no /curves group: not a merged sweep file "
-                             f"(make one with python -m bie_mpi.sweep merge SPEC OUT.h5)")
-        out = {}
-        for name, g in f["curves"].items():
-            if not name.startswith("a_over_b="):
-                raise InputError(f"{path}: /curves/{name}: expected a_over_b=X")
-            ab = float(name.split("=", 1)[1])
-            for label, c in g.items():
-                need = ("k2a", "KII_over_static_beta0", "KIII_over_static_beta90")
-                missing = [k for k in need if k not in c]
-                if missing:
-                    raise InputError(f"{path}: /curves/{name}/{label} has no {missing[0]}")
-                d = {k: np.asarray(c[k][()], dtype=float) for k in need}
-                d["converged"] = (np.asarray(c["converged"][()], dtype=bool) if "converged" in c
-                                  else np.ones(d["k2a"].shape, bool))
-                order = np.argsort(d["k2a"])
-                out.setdefault(ab, {})[_friction(label)] = {k: v[order] for k, v in d.items()}
-    return out
+def seed_label(i, curve):
+    text = f"{i} \u2013 without contact" if curve.friction is None else f"{i} \u2013 k\u03c4 = {curve.friction:g}"
+    return text + (f", {levels_text(curve.levels)}" if curve.levels else "")
 
 
-def _curve_order(curves):
-    """Frictions in the seed's numbering first, then the others by value."""
-    seed = [f for f in SEED_FRICTION if any(_same(f, g) for g in curves)]
-    rest = sorted(f for f in curves if f is not None and not any(_same(f, s) for s in SEED_FRICTION))
-    return [next(g for g in curves if _same(f, g)) for f in seed] + rest
-
-
-def _same(f, g):
-    if f is None or g is None:
-        return f is g
-    return abs(f - g) <= 1e-12 * max(1.0, abs(f))
-
-
-def _label(i, f):
-    return f"{i} \u2013 without contact" if f is None else f"{i} \u2013 k\u03c4 = {f:g}"
-
-
-def draw(data, out_dir):
-    """Write the figures; returns (files written, lines to print)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    written, notes = [], []
-    for num, ab, key, ylabel, beta, stem in FIGURES:
-        match = [x for x in data if abs(x - ab) <= AB_TOL * ab]
-        if not match:
+def figure_panels(curves, out_dir):
+    """(the panels of the figures whose a/b the file has, lines on the figures skipped)."""
+    panels, notes = [], []
+    have = sorted({c.aspect for c in curves})
+    for num, ab, quantity, stem in FIGURES:
+        mine = [c for c in curves if same_aspect(c.aspect, ab, AB_TOL)]
+        if not mine:
             notes.append(f"skipped Fig. {num} ({stem}): no a/b = {ab:g} in the file "
-                         f"(has {', '.join(f'{x:g}' for x in sorted(data))})")
+                         f"(has {', '.join(f'{x:g}' for x in have)})")
             continue
-        curves = data[match[0]]
-        fig, ax = plt.subplots(figsize=FIGSIZE, constrained_layout=True)
-        for i, f in enumerate(_curve_order(curves), start=1):
-            c = curves[f]
-            style = dict(color=f"C{i - 1}", linestyle=STYLES[(i - 1) % len(STYLES)],
-                         marker=MARKERS[(i - 1) % len(MARKERS)], markersize=3 if len(c["k2a"]) > 20 else 5)
-            ax.plot(c["k2a"], c[key], label=_label(i, f), linewidth=1.4, **style)
-            bad = ~c["converged"]
-            if bad.any():
-                ax.plot(c["k2a"][bad], c[key][bad], linestyle="none", marker="o", markersize=7,
-                        markerfacecolor="none", markeredgecolor="k")
-                notes.append(f"Fig. {num}: {_label(i, f)}: friction loop not converged at k2a = "
-                             f"{', '.join(f'{k:g}' for k in c['k2a'][bad])} (open circles)")
-        ax.set_xlabel(r"$k_2 a$ (shear wave number $\times$ semi-axis $a$)")
-        ax.set_ylabel(f"{ylabel} at {beta}")
-        ax.set_title(f"Fig. {num}: a/b = {ab:g}, {beta}", fontsize=10)
-        ax.grid(True, alpha=0.4)
-        ax.set_ylim(bottom=0)
-        ax.legend(fontsize=8, loc="best")
-        for ext in ("png", "pdf"):
-            path = os.path.join(out_dir, f"{stem}.{ext}")
-            fig.savefig(path, dpi=DPI)
-            written.append(path)
-        plt.close(fig)
-    return written, notes
+        entries = [(c, seed_label(i, c)) for i, c in enumerate(seed_order(mine), start=1)]
+        panels.append(Panel(f"Fig. {num}", f"Fig. {num}: a/b = {ab:g}, {QUANTITIES[quantity][2]}", quantity,
+                            entries, stem=os.path.join(out_dir, stem)))
+    return panels, notes
 
 
 def main(argv=None):
@@ -137,18 +75,16 @@ def main(argv=None):
     args = parser.parse_args(argv)
     out_dir = args.out or os.path.dirname(os.path.abspath(args.merged))
     try:
-        data = load(args.merged)
+        curves = load_curves(args.merged)
         make_folder(out_dir)
-        written, notes = draw(data, out_dir)
-        if not written:
+        panels, notes = figure_panels(curves, out_dir)
+        if not panels:
             raise InputError(f"{args.merged}: no curves for a/b = 1 or 2 "
-                             f"(has a/b = {', '.join(f'{x:g}' for x in sorted(data))})")
+                             f"(has a/b = {', '.join(f'{x:g}' for x in sorted({c.aspect for c in curves}))})")
+        written, more = draw_separate(panels, FORMATS)
     except InputError as exc:
         return fail(PROG, exc)
-    for line in notes:
-        print(f"{PROG}: {line}")
-    for path in written:
-        print(f"wrote {path} ({os.path.getsize(path) / 1024:.0f} kB)")
+    report(PROG, notes + more, written)
     return 0
 
 
