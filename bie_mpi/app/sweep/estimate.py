@@ -15,38 +15,53 @@ from ... import config
 from ...bem import mesh as meshmod
 from .. import memory
 
-# Start-up of one task (interpreter, numpy, MPI, PETSc, mesh, output) [s].
-START = 2.0
-# Assembly per element² of one dynamic harmonic on one rank, and of the static block [s].
-A_DYNAMIC, A_STATIC = 3.7e-6, 1.2e-6
-# Back-substitution and product per (unknown)² and harmonic, one rank [s]; rank 0's per-element work
-# per harmonic and iteration (FFTs in time, projection) [s].
-S_SOLVE, C_ELEMENT = 1.7e-9, 2.0e-7
-# Projection iterations per friction value (typical of the seed's settings).
+# The rates, fitted (non-negative least squares) to measured tasks of jobs/seed_figs.yaml by
+# benchmarks/sweep_estimate.py --fit (docs/performance.md, "Sweep estimate"):
+# start-up of one task (interpreter, numpy, MPI, PETSc, mesh, output) [s];
+START = 2.3
+# assembly per element² of one dynamic harmonic on one rank, and of the static block [s] (the static
+# block is shared by every harmonic at k2a = 0 and cheap beside its loops: fitted 0, kept at the
+# static kernel's share of the dynamic rate measured by the bench, 1/3);
+A_DYNAMIC, A_STATIC = 6.1e-6, 2.0e-6
+# back-substitution and product per (unknown)² and harmonic per iteration, one rank [s]; rank 0's
+# per-element work per harmonic and iteration (fitted 0: below the solves at these sizes) [s].
+S_SOLVE, C_ELEMENT = 6.8e-9, 0.0
+# Projection iterations per friction value (the fitted rates absorb the actual mean).
 ITERATIONS = 120
 RANKS = 2
 
 
-def task_seconds_of(case, frictions, ranks=RANKS, mesh=None):
-    """Seconds of one task whose case at its first friction value is `case` (the cost model above)."""
+def cost_terms(case, frictions, ranks=RANKS, mesh=None):
+    """The terms of the cost model (module docstring), each to be multiplied by its rate:
+    {start, assembly_dynamic, assembly_static [element²], solve [unknown²], element [element·harmonic]},
+    the last two summed over projection iterations as ITERATIONS per friction loop."""
     mesh = mesh or meshmod.build(case)
     n = mesh.n
-    contact = case["contact"] is not None
     k_res = memory.resolved_harmonics(case, mesh)
     groups = max(1, min(ranks, k_res))
     per_group = math.ceil(k_res / groups) if k_res else 0
     share = groups / ranks                                     # 1 / ranks per group
-    a = A_STATIC if case["load"]["k2a"] == 0 else A_DYNAMIC
-    seconds = START + (min(per_group, 1) if case["load"]["k2a"] == 0 else per_group) * a * n * n * share
-    if contact:
-        loops = sum(1 for f in frictions if f is not None)
-        harmonics = case["contact"]["harmonics"]
-        per_iteration = per_group * S_SOLVE * (2 * n) ** 2 * share + C_ELEMENT * harmonics * n
-        seconds += loops * ITERATIONS * per_iteration
+    static = case["load"]["k2a"] == 0
+    assembled = (min(per_group, 1) if static else per_group) * n * n * share
     coarse = config.coarse_case(case)
     if coarse is not None:
-        seconds += a * meshmod.build(coarse).n ** 2 / ranks
-    return seconds
+        assembled += meshmod.build(coarse).n ** 2 / ranks
+    loops = sum(1 for f in frictions if f is not None) if case["contact"] is not None else 0
+    harmonics = case["contact"]["harmonics"] if loops else 0
+    return {"start": 1.0, "assembly_dynamic": 0.0 if static else assembled, "assembly_static": assembled if static else 0.0,
+            "solve": loops * ITERATIONS * per_group * (2 * n) ** 2 * share,
+            "element": loops * ITERATIONS * harmonics * n}
+
+
+# Rates of the terms [s per unit]; RATES[k] · cost_terms()[k] summed is the task's time.
+RATES = {"start": START, "assembly_dynamic": A_DYNAMIC, "assembly_static": A_STATIC, "solve": S_SOLVE,
+         "element": C_ELEMENT}
+
+
+def task_seconds_of(case, frictions, ranks=RANKS, mesh=None):
+    """Seconds of one task whose case at its first friction value is `case` (the cost model above)."""
+    terms = cost_terms(case, frictions, ranks, mesh)
+    return sum(RATES[k] * v for k, v in terms.items())
 
 
 def task_seconds(spec, base, params, ranks=RANKS):
