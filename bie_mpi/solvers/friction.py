@@ -129,8 +129,9 @@ def _mix(acc, z, f):
 def solve(hset, grid, n_el, g, opts, comm, log):
     """Douglas–Rachford/Anderson loop; rank 0 computes, all ranks take part in `hset.apply`.
 
-    Returns on rank 0 a dict: du_hat (K, N, 2), q (Nt, N, 2), y (Nt, N, 2), history, converged.
-    A non-finite residual (a diverging iteration) stops the loop at the last finite state, not converged.
+    Returns on rank 0 a dict: du_hat (K, N, 2), q (Nt, N, 2), y (Nt, N, 2), history, converged, iterations.
+    A non-finite residual (a diverging iteration) stops the loop at the last finite state, not converged;
+    `iterations` counts the finite iterates (0 when the first diverged: the full-stick start, history [inf]).
     """
     K = len(grid.orders)
     p_hat = load_hat((K, n_el, 2))
@@ -174,7 +175,7 @@ def solve(hset, grid, n_el, g, opts, comm, log):
     converged = comm.bcast(converged, root=0)
     if comm.rank == 0:
         state["converged"] = converged
-        state["iterations"] = len(state["history"])
+        state["iterations"] = int(np.count_nonzero(np.isfinite(state["history"])))  # finite iterates only
     return state
 
 

@@ -227,7 +227,7 @@ def _fault_rows(tmp):
         ("PETSc error", "-bie_mat_type dense on 2 ranks (no LU for MPIDense)", ["-bie_mat_type", "dense"], None),
         ("coarse mesh, unknown option", "load.k2a=40 on n_front 64; -ksp_typo gmres",
          ["--set", "load.k2a=40", "-ksp_typo", "gmres"], None),
-        ("memory", "mesh.n_front=1024 (~80 GB per rank)", ["--set", "mesh.n_front=1024"], None),
+        ("memory", "mesh.n_front=1024 (~60 GB per rank)", ["--set", "mesh.n_front=1024"], None),
     ):
         folder = tmp / f"f{len(rows):02d}"
         folder.mkdir()
@@ -246,7 +246,8 @@ def _fault_rows(tmp):
     return rows
 
 
-def _replace(text, tag, table):
+def replace_table(text, tag, table):
+    """`text` with the table between <!-- tag:start --> and <!-- tag:end --> replaced."""
     start, end = f"<!-- {tag}:start -->", f"<!-- {tag}:end -->"
     head, rest = text.split(start, 1)
     return head + start + "\n" + table + "\n" + end + rest.split(end, 1)[1]
@@ -260,12 +261,14 @@ def write_docs():
         fault = _fault_rows(Path(d) / "faults") if (Path(d) / "faults").mkdir() is None else None
     doc = REPO_ROOT / "docs" / "reliability.md"
     text = doc.read_text()
-    text = _replace(text, "bad-inputs", "\n".join(
+    text = replace_table(text, "bad-inputs", "\n".join(
         ["| case | what was wrong | exit | the one stderr line | wall |", "|---|---|---|---|---|", *bad]))
-    text = _replace(text, "faults", "\n".join(
+    text = replace_table(text, "faults", "\n".join(
         ["| fault | how injected | exit (mpirun) | bie_mpi lines on stderr | final file / temporaries | wall |",
          "|---|---|---|---|---|---|", *fault]))
     doc.write_text(text)
+    import silent_runs                       # the table of "No silent wrong results" (issue 17)
+    silent_runs.write_docs()
 
 
 if __name__ == "__main__":
