@@ -172,9 +172,10 @@ def _solve(case, comm):
         result = run_case(case, comm, output=case["output"]["path"])
         if not comm.bcast(result is None or result.convergence is None or result.convergence["converged"], root=0):
             if comm.rank == 0:
-                c = case["contact"]
-                _error(f"the friction loop did not reach contact.tol = {c['tol']:g} in contact.max_iter = "
-                       f"{c['max_iter']} iterations; last state written with converged = false to "
+                c, done = case["contact"], result.convergence["iterations"]
+                why = (f"diverged after {done} finite iterations (a non-finite residual)" if done < c["max_iter"]
+                       else f"did not reach contact.tol = {c['tol']:g} in contact.max_iter = {c['max_iter']} iterations")
+                _error(f"the friction loop {why}; last finite state written with converged = false to "
                        f"{case['output']['path']}")
             return 3
     except SolveError as exc:  # raised on every rank alike, before any file was written

@@ -101,8 +101,6 @@ def test_extra_varied_key_is_a_curve_level(tmp_path):
     assert k25 != k30                                          # two computations, not one copied
 
 
-@pytest.mark.xfail(strict=True, reason="app/sweep/cli.py starts PETSc in a task with no options (petsc4py.init"
-                   "([sys.argv[0]])): the base case's petsc_options are recorded in the task's case but not applied")
 def test_petsc_options_of_the_base_case_apply_to_the_tasks(tmp_path):
     """A base case asking for an inexact solve: the task fails in one line like the CLI does (exit 1, no
     task file), rather than solving by LU under a recorded case that says otherwise."""

@@ -6,9 +6,10 @@ Commands: `list SPEC [--dry-run | --count]`, `task SPEC ID` (under mpirun),
 `run SPEC [--jobs N] [--ranks R] [--tasks IDS]` (local runner), `merge SPEC OUT.h5`.
 """
 import argparse
+import shlex
 import sys
 
-from ...runtime import logs
+from ...runtime import logs, signals
 from .estimate import estimate
 from .merge import merge
 from .runner import parse_ids, run_all
@@ -82,8 +83,15 @@ def _task(args, spec, base, folder, todo, comm):
         if comm.rank == 0:
             _error(f"task {args.id}: must be in 0..{len(todo) - 1}")
         return 2
+    signals.install_signal_handlers()
     try:
         run_task(spec, base, folder, args.id, comm, force=args.force)
+    except signals.Interrupted as exc:  # the temporary file is gone (writer) and the claim released (run_task)
+        if comm.rank == 0:
+            _error(f"task {args.id}: stopped by {exc}; no partial task file")
+        if comm.size > 1:
+            comm.Abort(exc.exit_status)
+        return exc.exit_status
     except (OutputError, SolveError) as exc:  # raised on every rank alike
         if comm.rank == 0:
             _error(exc)
@@ -100,14 +108,24 @@ def _checked(args):
     """(communicator or None, check_spec's verdict on every rank): rank 0 checks, all ranks follow."""
     comm = None
     if args.cmd == "task":
-        import petsc4py
-        petsc4py.init([sys.argv[0]])
         from mpi4py import MPI
         comm = MPI.COMM_WORLD
     verdict = check_spec(args.spec) if comm is None or comm.rank == 0 else None
     if comm is not None:
         verdict = comm.bcast(verdict, root=0)
+        _start_petsc(args, verdict)
     return comm, verdict
+
+
+def _start_petsc(args, verdict):
+    """PETSc initialised with the task's case's petsc_options (as the CLI does for a case file)."""
+    import petsc4py
+    options = []
+    if not isinstance(verdict, str) and 0 <= args.id < len(verdict[3]):
+        spec, base, _, todo = verdict
+        first = next((f for f in spec[FRICTION_KEY] if f is not None), None)
+        options = shlex.split(spec_case(spec, base, todo[args.id][1], first)["petsc_options"])
+    petsc4py.init([sys.argv[0]] + options)
 
 
 def main(argv=None):
