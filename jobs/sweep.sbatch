@@ -7,7 +7,8 @@
 #   .venv/bin/python -m bie_mpi.sweep merge jobs/seed_figs.yaml results/seed_figs.h5
 #
 # `--array=0-$((N-1))%8` keeps at most 8 tasks running. Re-submitting the same array is safe: a task
-# whose file exists exits at once (finished tasks are skipped; files are written atomically).
+# whose file is up to date with the spec exits at once (a stale or damaged one is recomputed; files are
+# written atomically, and a task being computed by another job is refused).
 # A different checkout: --export=ALL,SPEC=...,BIE_MPI_ROOT=/path/to/bie_mpi.
 # mpirun inside the allocation (OpenMPI reads SLURM's slot count: hence --ntasks=2); the .venv/bin/mpirun
 # wrapper lets OpenMPI run as root. `srun --mpi=pmix` also works where libpmix-dev was installed
