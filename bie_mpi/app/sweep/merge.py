@@ -19,7 +19,7 @@ import yaml
 
 from ... import config
 from ...results import writer
-from .spec import FRICTION_KEY, SweepError, label, spec_case, task_path, tasks
+from .spec import FRICTION_KEY, SweepError, label, spec_case, task_path, tasks, values
 from .status import DONE, MISSING, task_state
 
 # Varied keys that are the curve's abscissa or its shape (its a/b level), not a level of their own.
@@ -38,7 +38,6 @@ def _flat(case, prefix=""):
 
 def _levels(spec):
     """The varied keys that make curve levels: not an axis, more than one value."""
-    from .spec import values
     return [k for k, v in spec["vary"].items() if k not in AXES and len(values(k, v)) > 1]
 
 
