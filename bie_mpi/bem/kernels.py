@@ -136,3 +136,31 @@ def dynamic_remainder(r1, r2, k2, gamma, mu, **coeff_opts):
     r1, r2 = np.asarray(r1, float), np.asarray(r2, float)
     dA, dB = dynamic_coefficients(k2 * np.hypot(r1, r2), gamma, **coeff_opts)
     return _kernel(r1, r2, mu / (4.0 * np.pi), dA, dB)
+
+
+# Spacing of the table of (dA, dB) in k2·r: cubic interpolation errs by ≤ STEP⁴/24 · max|d⁴/dx⁴| ≈ 4e-14
+# (|d⁴/dx⁴| ≲ 1 for these entire functions of k2·r on the crack), against |A0|, |B0| ~ 1 of the static part.
+TABLE_STEP = 1e-3
+
+
+class CoefficientTable:
+    """(dA, dB)(k2·r) by 4-point Lagrange interpolation in a table on [−STEP, k2·r_max + 2 STEP] (for the
+    element rules of regular pairs); table values from dynamic_coefficients."""
+
+    def __init__(self, k2, gamma, r_max, **coeff_opts):
+        self.k2 = float(k2)
+        n = int(np.ceil(self.k2 * r_max / TABLE_STEP)) + 4
+        x = (np.arange(n) - 1) * TABLE_STEP
+        dA, dB = dynamic_coefficients(np.abs(x), gamma, **coeff_opts)
+        # at x = −STEP: dA, dB are even in their real and odd in their imaginary parts (the series in x)
+        dA[0], dB[0] = dA[0].conjugate(), dB[0].conjugate()
+        self.table = np.stack([dA, dB], axis=-1)
+
+    def __call__(self, r):
+        s = self.k2 * np.asarray(r, dtype=float) / TABLE_STEP
+        i = np.floor(s).astype(np.intp)
+        t = (s - i)[..., None]
+        T = self.table
+        v = (-t * (t - 1) * (t - 2) / 6 * T[i] + (t + 1) * (t - 1) * (t - 2) / 2 * T[i + 1]
+             - (t + 1) * t * (t - 2) / 2 * T[i + 2] + (t + 1) * t * (t - 1) / 6 * T[i + 3])
+        return v[..., 0], v[..., 1]

@@ -1,0 +1,81 @@
+"""Polynomial φ per element for the √-weighted families: Δu = w·φ, φ of degree 0 or 2 on each element.
+
+Degree d has M = (d+1)(d+2)/2 nodal functions per element, collocated at M interior points; the
+unknowns are Δu at those points, so the solver reads them as for piecewise constants. Points and
+basis live in the element's frame: centre c (polygon centroid), principal axes of its area and
+their spreads s1, s2 (√ of the eigenvalues of the second area moment):
+    degree 0: c;
+    degree 2: c and five points c + ρ (s1 cos θ_j e1 + s2 sin θ_j e2), θ_j = π/2 + 2πj/5, ρ = POINT_RADIUS
+              (six points, five on an ellipse and one inside it: unisolvent for quadratics).
+L_j(y) = Σ_m C[j, m] ξ^a η^b, (ξ, η) the frame coordinates of y in units of s1, s2, (a, b) the
+monomials of degree ≤ d; C inverts the Vandermonde matrix of the points. Images of a quadrant
+element use the mirrored basis: L_j(M_s y).
+"""
+import numpy as np
+
+from . import mesh as meshmod
+
+# Radius (in units of the element's spreads) of the outer collocation points of degree 2; 1.2 puts
+# them at about 0.7 of the way to the edge of a square element.
+POINT_RADIUS = 1.2
+DEGREES = (0, 2)
+
+
+def monomials(degree):
+    """Exponents (a, b) of ξ^a η^b with a + b ≤ degree."""
+    return [(a, k - a) for k in range(degree + 1) for a in range(k, -1, -1)]
+
+
+class Basis:
+    """Nodal basis of degree 0 or 2 on the elements of a quadrant (or full) mesh.
+
+    points (N, M, 2): collocation points; frame: centre (N, 2), axes (N, 2, 2) (rows e1, e2), spread
+    (N, 2); coef (N, M, M): C[e, j, m]."""
+
+    def __init__(self, mesh, degree):
+        if degree not in DEGREES:
+            raise ValueError(f"basis degree must be one of {DEGREES}, not {degree!r}")
+        self.degree = degree
+        self.exps = monomials(degree)
+        self.m = len(self.exps)
+        self.centre = mesh.centroids
+        self.axes, self.spread = _frames(mesh.verts, mesh.centroids)
+        if degree == 0:
+            local = np.zeros((1, 2))
+        else:
+            th = np.pi / 2 + 2 * np.pi * np.arange(5) / 5
+            local = np.concatenate([[[0.0, 0.0]], POINT_RADIUS * np.stack([np.cos(th), np.sin(th)], 1)])
+        self.points = self.centre[:, None, :] + np.einsum("mk,ek,ekd->emd", local, self.spread, self.axes)
+        V = self._monomials(self.points)                     # (N, M points, M monomials)
+        self.coef = np.linalg.inv(V).transpose(0, 2, 1)      # L_j = Σ_m C[j, m] mono_m
+
+    def _monomials(self, y, elem=None):
+        """ξ^a η^b at points y (E, ..., 2) of elements elem (E,) (all elements when None): (E, ..., M)."""
+        idx = slice(None) if elem is None else elem
+        c, ax, sp = self.centre[idx], self.axes[idx], self.spread[idx]
+        shape = (len(c),) + (1,) * (y.ndim - 2)
+        rel = y - c.reshape(shape + (2,))
+        xi = np.sum(rel * ax[:, 0].reshape(shape + (2,)), axis=-1) / sp[:, 0].reshape(shape)
+        eta = np.sum(rel * ax[:, 1].reshape(shape + (2,)), axis=-1) / sp[:, 1].reshape(shape)
+        return np.stack([xi ** a * eta ** b for a, b in self.exps], axis=-1)
+
+    def values(self, y, elem, image=0):
+        """L_j at points y (K, ..., 2) of image `image` of elements elem (K,): (K, ..., M)."""
+        yq = y * np.array(meshmod.MIRRORS[image])
+        mono = self._monomials(yq, elem)
+        return np.einsum("k...m,kjm->k...j", mono, self.coef[elem])
+
+
+def _frames(verts, centroids):
+    """Principal axes (N, 2, 2) and spreads (N, 2) of each polygon's area (shoelace second moments)."""
+    p = verts - centroids[:, None, :]
+    q = np.roll(p, -1, axis=1)
+    c = p[..., 0] * q[..., 1] - p[..., 1] * q[..., 0]
+    area = 0.5 * c.sum(axis=1)
+    ixx = np.sum(c * (p[..., 0] ** 2 + p[..., 0] * q[..., 0] + q[..., 0] ** 2), axis=1) / 12.0
+    iyy = np.sum(c * (p[..., 1] ** 2 + p[..., 1] * q[..., 1] + q[..., 1] ** 2), axis=1) / 12.0
+    ixy = np.sum(c * (2 * p[..., 0] * p[..., 1] + p[..., 0] * q[..., 1] + q[..., 0] * p[..., 1]
+                      + 2 * q[..., 0] * q[..., 1]), axis=1) / 24.0
+    moment = np.stack([np.stack([ixx, ixy], -1), np.stack([ixy, iyy], -1)], -2) / area[:, None, None]
+    lam, vec = np.linalg.eigh(moment)
+    return vec.transpose(0, 2, 1), np.sqrt(lam)

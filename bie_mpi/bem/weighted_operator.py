@@ -1,0 +1,175 @@
+"""Influence blocks of the √-weighted family (mesh.element = sqrt): Δu = w·φ, φ constant per element.
+
+w(y) = √(1 − y1²/a² − y2²/b²) carries the crack's edge behaviour, so the static solution of the
+ellipse under uniform shear (Kassir–Sih: φ constant) lies in the span, and φ is smooth up to the
+front. The front elements are curved (their outer edge is the front arc: bem.rays.Edges), so the
+elements tile the ellipse. The unknown of element e is Δu at its centroid, w(c_e)·φ_e, so the rest
+of the solver (friction, energy, outputs) reads Δu as for piecewise constants:
+
+    H[p, e, α, β] = −(1/w(c_e)) ∫_{Ω_e} F_αβ(y − x_p) w(y) dy.
+
+Quadrature (bem.rays): near pairs (centroid distance below near_factor diameters, the element itself
+included) by rays from x_p with the static radial finite part in closed form; the rest by an
+element rule (polar about the centroid, w in its weights), with more points for the static part,
+whose 1/r³ decays fast but is large near the rows, than for the smooth dynamic remainder.
+"""
+import numpy as np
+
+from . import kernels, mesh as meshmod, rays, singular
+from .basis import Basis
+from .operator import Operator
+
+# Element rules (nt boundary nodes per edge × nu radial nodes), fine within MID_FACTOR diameters of
+# the point, coarse beyond: static 1/r³ part, dynamic remainder.
+STATIC_RULES, DYNAMIC_RULES = ((5, 5), (3, 3)), ((4, 4), (2, 2))
+MID_FACTOR = 4.0
+# Rays from x_p for near pairs: boundary nodes per edge of the static part (radial integrals in
+# closed form); boundary × radial nodes of the dynamic remainder, and its near radius (diameters).
+NEAR_T = 24
+DYNAMIC_T, DYNAMIC_U, DYNAMIC_NEAR = 8, 6, 1.5
+# Rows per chunk (the (rows × elements) temporaries of one quadrature point).
+ROW_CHUNK = 64
+
+
+class WeightedColumns:
+    """One image of the column elements: geometry, element rules with w·L_j in their weights, and the
+    scale 1/w at each collocation point (the unknowns are Δu there)."""
+
+    def __init__(self, verts, aspect, basis, image, dynamic):
+        self.edges = rays.Edges(verts, aspect)
+        self.centroids = singular.polygon_area_centroid(verts)[1]
+        self.diam = 2.0 * np.linalg.norm(verts - self.centroids[:, None, :], axis=2).max(axis=1)
+        self.scale = 1.0 / rays.weight(basis.points, aspect)            # (E, M), the same in every image
+        elems = np.arange(len(verts))
+        self.rules = {}
+        for kind, pair in (("static", STATIC_RULES), ("dynamic", DYNAMIC_RULES if dynamic else ())):
+            self.rules[kind] = []
+            for nt, nu in pair:
+                pts, wts = _compress(*rays.element_rule(self.edges, self.centroids, nt, nu))
+                self.rules[kind].append((pts, wts[..., None] * basis.values(pts, elems, image)))
+
+
+class WeightedOperator(Operator):
+    """Operator of the √-weighted families; same interface as bem.operator.Operator, with `n` unknown
+    points (M per element) in place of the mesh's elements."""
+
+    def __init__(self, mesh, k2a, nu, degree=0, **opts):
+        super().__init__(mesh, k2a, nu, **opts)
+        self.basis = Basis(mesh, degree)
+        self.m = self.basis.m
+        self.n = mesh.n * self.m
+        self.points = self.basis.points.reshape(-1, 2)
+        self._table = None
+
+    @property
+    def columns(self):
+        if self._columns is None:
+            images = range(4) if self.mesh.quarter else range(1)
+            self._columns = [WeightedColumns(meshmod.mirror(self.mesh.verts, s) if s else self.mesh.verts,
+                                             self.mesh.aspect, self.basis, s, self.k2a > 0) for s in images]
+        return self._columns
+
+    def block(self, lo, hi):
+        """Complex block for unknown points lo..hi−1 against all unknowns: shape (2(hi−lo), 2n)."""
+        out = np.empty((hi - lo, 2, self.n, 2), dtype=complex)
+        for c0 in range(lo, hi, ROW_CHUNK):
+            c1 = min(hi, c0 + ROW_CHUNK)
+            out[c0 - lo:c1 - lo] = self._rows(np.arange(c0, c1)).transpose(0, 2, 1, 3)
+        return out.reshape(2 * (hi - lo), 2 * self.n)
+
+    def _rows(self, rows):
+        """H for collocation points rows (P,) against every unknown: (P, n, 2, 2)."""
+        x = self.points[rows]
+        total = self._static_rows(rows, x).astype(complex)
+        if self.k2a > 0:
+            for s, cols in enumerate(self.columns):
+                total += self._dynamic(x, cols, s) * self._sign(s)[None, None, None, :]
+        return -total
+
+    def _static(self, x, cols, s=None):
+        """(1/w) f.p.∫ F_static w L_j over every column function for the points x: (P, n, 2, 2), real."""
+        s = self.columns.index(cols) if s is None else s
+        A0, B0 = kernels.static_coefficients(self.nu)
+        f = self._by_rules(x, cols.rules["static"], cols, lambda r1, r2: kernels.static_kernel(r1, r2, 1.0, self.nu),
+                           float)
+        p, e = self._near(x, cols, self.near_factor)
+        if len(p):
+            ray = rays.Rays(cols.edges, x[p], e, NEAR_T, 1)
+            density = None if self.m == 1 else (
+                lambda r: self.basis.values(ray.x[:, None, None, :] + r[..., None] * ray.e, e, s))
+            f[p, e] = rays.static_finite_part(ray, self.mesh.aspect, A0, B0, density)
+        return self._finish(f, cols)
+
+    def _dynamic(self, x, cols, s):
+        """(1/w) ∫ ΔF w L_j over every column function for the points x: (P, n, 2, 2), complex."""
+        f = self._by_rules(x, cols.rules["dynamic"], cols, self._remainder3, complex)
+        p, e = self._near(x, cols, DYNAMIC_NEAR)
+        if len(p):
+            ray = rays.Rays(cols.edges, x[p], e, DYNAMIC_T, DYNAMIC_U)
+            density = None if self.m == 1 else (lambda y: self.basis.values(y, e, s))
+            f[p, e] = rays.dynamic_integral(ray, self.mesh.aspect, self._coefficients, density)
+        return self._finish(f, cols)
+
+    def _by_rules(self, x, rules, cols, kernel, dtype):
+        """The coarse element rule for every pair, the fine one within MID_FACTOR diameters: (P, E, M, 3)."""
+        fine, coarse = rules
+        f = _sum_rule(x, *coarse, kernel, dtype)
+        p, e = self._near(x, cols, MID_FACTOR)
+        pts, wts = fine[0][e], fine[1][e]
+        r = pts - x[p][:, None, :]
+        for c, comp in enumerate(kernel(r[..., 0], r[..., 1])):
+            f[p, e, :, c] = np.matmul(comp[:, None, :], wts)[:, 0]
+        return f
+
+    def _finish(self, f, cols):
+        f = f * cols.scale[None, :, :, None]
+        return _tensor22(f.reshape(f.shape[0], -1, 3))
+
+    def _near(self, x, cols, factor):
+        """(point, element) pairs closer than factor × the element's diameter (its own element always)."""
+        dist = np.linalg.norm(cols.centroids[None, :, :] - x[:, None, :], axis=2)
+        return np.nonzero(dist < max(factor, 0.5) * cols.diam[None, :])
+
+    def _coefficients(self, r):
+        return kernels.dynamic_coefficients(self.k2a * r, self.gamma, method=self.kernel, n_terms=self.n_terms)
+
+    def _remainder3(self, r1, r2):
+        """ΔF (F11, F12, F22) at separations r from the table of (dA, dB) (kernels.CoefficientTable)."""
+        if self._table is None:
+            r_max = 2.0 * np.sqrt(1.0 + self.mesh.aspect ** 2) + 1.0
+            self._table = kernels.CoefficientTable(self.k2a, self.gamma, r_max, method=self.kernel, n_terms=self.n_terms)
+        r = np.hypot(r1, r2)
+        dA, dB = self._table(r)
+        s = 1.0 / (4.0 * np.pi * r ** 3)
+        c, d = r1 / r, r2 / r
+        return s * (dA + dB * c * c), s * (dB * c * d), s * (dA + dB * d * d)
+
+    def load(self, tau=1.0):
+        """Uniform face traction τ along x1 at every collocation point: (2n,)."""
+        rhs = np.zeros((self.n, 2), dtype=complex)
+        rhs[:, 0] = tau
+        return rhs.reshape(-1)
+
+
+def _compress(pts, wts):
+    """The element rule without the nodes of padding edges (zero weight): valid nodes first, cut at the most."""
+    order = np.argsort(wts == 0, axis=1, kind="stable")
+    keep = int((wts != 0).sum(axis=1).max())
+    take = order[:, :keep]
+    return np.take_along_axis(pts, take[..., None], axis=1), np.take_along_axis(wts, take, axis=1)
+
+
+def _sum_rule(x, pts, wts, kernel, dtype):
+    """Σ_q kernel(y_q − x) W_q,j for every point, element and function: (P, E, M, 3) (batched matmul)."""
+    r = pts[None, :, :, :] - x[:, None, None, :]
+    f = np.empty((len(x), pts.shape[0], wts.shape[2], 3), dtype=dtype)
+    for c, comp in enumerate(kernel(r[..., 0], r[..., 1])):
+        f[..., c] = np.matmul(comp.transpose(1, 0, 2), wts).transpose(1, 0, 2)
+    return f
+
+
+def _tensor22(f):
+    """(…, 3) stacked (F11, F12, F22) → (…, 2, 2)."""
+    out = np.empty(f.shape[:-1] + (2, 2), dtype=f.dtype)
+    out[..., 0, 0], out[..., 0, 1], out[..., 1, 0], out[..., 1, 1] = f[..., 0], f[..., 1], f[..., 1], f[..., 2]
+    return out
