@@ -32,7 +32,7 @@ def free_solve(st, comm):
     op = st.operator()
     t0 = time.perf_counter()
     with event("BIE_Assembly"):
-        system = dense.DenseSystem(comm, st.mesh.n, 2, op.block, real_problem=(st.k2a == 0))
+        system = dense.DenseSystem(comm, st.n, 2, op.block, real_problem=(st.k2a == 0))
     comm.Barrier()
     t1 = time.perf_counter()
     log(comm, f"assembled {system.n}x{system.n} in {t1 - t0:.2f} s")
@@ -76,7 +76,7 @@ def contact(st, comm):
     t1 = time.perf_counter()
     log(comm, f"projection loop on {grid.nt} time samples per period")
     with event("BIE_FrictionLoop"):
-        state = friction.solve(hset, grid, st.mesh.n, g, c, comm, lambda m: log(comm, m))
+        state = friction.solve(hset, grid, st.n, g, c, comm, lambda m: log(comm, m))
     t2 = time.perf_counter()
     timing = {"assembly": hset.timing["assembly"], "factorisation": hset.timing["factorisation"],
               "setup": t1 - t0, "solve": t2 - t1, "iteration": (t2 - t1) / max(1, state["iterations"] if state else 1)}
@@ -97,7 +97,8 @@ def solve_case(case, comm):
     """Solve one case on `comm`; return the result groups on rank 0 (None elsewhere)."""
     t_start = time.perf_counter()
     st = Setting(case)
-    log(comm, f"{st.mesh.n} elements ({st.sv['symmetry']}), {2 * st.mesh.n} complex unknowns per harmonic, "
+    log(comm, f"{st.mesh.n} elements ({st.sv['symmetry']}, {case['mesh']['element']}), {2 * st.n} complex unknowns "
+              f"per harmonic, "
               f"k2a = {st.k2a:g}, {comm.size} rank(s), PETSc scalar {np.dtype(PETSc.ScalarType).name}")
     driver = no_contact if case["contact"] is None else contact
     groups, timing = driver(st, comm)

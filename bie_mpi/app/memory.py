@@ -26,6 +26,7 @@ compared with MemAvailable from /proc/meminfo.
 """
 import numpy as np
 
+from ..bem.basis import points_per_element
 from ..solvers.friction import odd_orders
 
 # The static rows shared by the harmonics of a contact run while they are assembled (real: ½ unit).
@@ -68,7 +69,7 @@ def estimate(case, mesh, ranks, complex_build=True, free_system=False):
     """Peak bytes per rank (the worst rank) and what it is made of, as a dict. free_system: H_1 is
     also factorised unshifted (a sweep task's no-contact curve beside its friction runs), c more
     units on the first harmonic's group when the contact shift is non-zero."""
-    n_el = mesh.n
+    n_el = mesh.n * points_per_element(case["mesh"]["element"])   # unknown points
     unknowns = 2 * n_el
     k_res = resolved_harmonics(case, mesh)
     k2a = case["load"]["k2a"]

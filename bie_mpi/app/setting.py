@@ -7,10 +7,13 @@ import numpy as np
 from .. import config
 from ..bem import mesh as meshmod
 from ..bem.material import Material
+from ..bem import rays
+from ..bem.basis import FAMILY_DEGREE, Basis
 from ..bem.operator import Operator
+from ..bem.weighted_operator import WeightedOperator
 from ..results import richardson
 from ..results.groups import ratio_to_static
-from ..results.sif import FrontStations, at_front, static_sif
+from ..results.sif import FrontStations, FrontValues, at_front, static_sif
 from ..solvers import friction
 from ..solvers.friction import odd_orders
 from ..solvers.harmonics import HarmonicSet
@@ -26,7 +29,17 @@ class Setting:
         self.k2a, self.tau = case["load"]["k2a"], case["load"]["tau"]
         self.sv = case["solver"]
         self.mesh = meshmod.build(case)
-        self.stations = FrontStations(self.mesh, self.sv["sif_rows"])
+        self.degree = FAMILY_DEGREE.get(case["mesh"]["element"])
+        if self.degree is None:
+            self.basis = None
+            self.stations = FrontStations(self.mesh, self.sv["sif_rows"])
+            self.points, self.areas = self.mesh.centroids, self.mesh.areas
+        else:
+            self.basis = Basis(self.mesh, self.degree)
+            self.stations = FrontValues(self.mesh, self.basis)
+            self.points = self.basis.points.reshape(-1, 2)
+            self.areas = self.basis.point_areas(rays.Edges(self.mesh.verts, self.mesh.aspect)).reshape(-1)
+        self.n = len(self.areas)
         self.order = np.argsort(self.stations.beta)
         self.beta = self.stations.beta[self.order]
         self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
@@ -54,13 +67,16 @@ class Setting:
         with the shifts step·λ_k (the static rows they share are freed afterwards)."""
         c = self.case["contact"]
         grid = friction.TimeGrid(odd_orders(c["harmonics"]))
-        hset = HarmonicSet(comm, self.operator, self.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"],
+        hset = HarmonicSet(comm, self.operator, self.n, grid.orders, c["step"] * grid.rate, c["min_ppw"],
                            log=log, free=free)
         self.release_static()
         return grid, hset
 
     def operator(self, k=1):
         """The operator at frequency k·ω; with contact the harmonics share their static part."""
+        if self.basis is not None:
+            return WeightedOperator(self.mesh, k * self.k2a, self.mat.nu, self.basis, kernel=self.sv["kernel"],
+                                    static_cache=self.static_cache)
         return Operator(self.mesh, k * self.k2a, self.mat.nu, kernel=self.sv["kernel"],
                         near_factor=self.sv["near_factor"], static_cache=self.static_cache)
 

@@ -13,12 +13,20 @@ element use the mirrored basis: L_j(M_s y).
 """
 import numpy as np
 
-from . import mesh as meshmod
+from . import mesh as meshmod, rays
 
 # Radius (in units of the element's spreads) of the outer collocation points of degree 2; 1.2 puts
 # them at about 0.7 of the way to the edge of a square element.
 POINT_RADIUS = 1.2
 DEGREES = (0, 2)
+# mesh.element of the √-weighted families → degree of φ.
+FAMILY_DEGREE = {"sqrt_constant": 0, "sqrt_quadratic": 2}
+
+
+def points_per_element(element):
+    """Unknown points per element of mesh.element (1 for piecewise constants)."""
+    degree = FAMILY_DEGREE.get(element)
+    return 1 if degree is None else len(monomials(degree))
 
 
 def monomials(degree):
@@ -58,6 +66,12 @@ class Basis:
         xi = np.sum(rel * ax[:, 0].reshape(shape + (2,)), axis=-1) / sp[:, 0].reshape(shape)
         eta = np.sum(rel * ax[:, 1].reshape(shape + (2,)), axis=-1) / sp[:, 1].reshape(shape)
         return np.stack([xi ** a * eta ** b for a, b in self.exps], axis=-1)
+
+    def point_areas(self, edges):
+        """∫_e L_j dA (N, M), exact on the curved elements (bem.rays.Edges): the area each unknown point
+        stands for in sums over the crack (energy); they add up to the element areas."""
+        pts, wts = rays.element_rule(edges, self.centre, 6, 6, weighted=False)
+        return np.einsum("eq,eqj->ej", wts, self.values(pts, np.arange(len(self.centre))))
 
     def values(self, y, elem, image=0):
         """L_j at points y (K, ..., 2) of image `image` of elements elem (K,): (K, ..., M)."""

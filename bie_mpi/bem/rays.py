@@ -166,6 +166,29 @@ def ray_polynomial(values, R):
     return v0, (4.0 * vh - 3.0 * v0 - v1) / R, 2.0 * (v1 - 2.0 * vh + v0) / (R * R)
 
 
+def _along(rays, density):
+    """(P0, P1, P2) (K, V, nt, M) of the element's functions along each ray, L(x + rê) = P0 + P1 r + P2 r²,
+    from density(r) at r = 0, R/2, R (None: L = 1)."""
+    if density is None:
+        one = np.ones(rays.R.shape + (1,))
+        return one, 0.0 * one, 0.0 * one
+    return ray_polynomial([density(c * rays.R) for c in (0.0, 0.5, 1.0)], rays.R[..., None])
+
+
+def _tensor_sum(rays, P, iso, aniso):
+    """Σ_{edges, t} W_t Σ_k P_k (iso_k δ + aniso_k ê ê) as (K, M, 3) (F11, F12, F22), from the radial
+    moments iso_k, aniso_k (K, V, nt) of the powers r^k of the density along each ray."""
+    e = rays.e
+    s_iso = sum(Pk * (rays.Wt * m)[..., None] for Pk, m in zip(P, iso))                 # (K, V, nt, M)
+    s_aniso = sum(Pk * (rays.Wt * m)[..., None] for Pk, m in zip(P, aniso))
+    ee = np.stack([e[..., 0] ** 2, e[..., 0] * e[..., 1], e[..., 1] ** 2], axis=-1)
+    out = np.einsum("kvtm,kvtc->kmc", s_aniso, ee)
+    diag = np.sum(s_iso, axis=(1, 2))
+    out[..., 0] += diag
+    out[..., 2] += diag
+    return out / (4 * np.pi)
+
+
 def static_finite_part(rays, aspect, A0, B0, density=None):
     """f.p.∫_e F_static w L dA per pair (K, M, 3), F_static = (A0 δ + B0 ê ê)/(4π r³) (μ = 1), for the M
     functions L of the pair's element, quadratic at most: density(r) gives L at x + r ê for r (K, V, nt)
@@ -174,34 +197,29 @@ def static_finite_part(rays, aspect, A0, B0, density=None):
     w0 = weight(rays.x, aspect)[:, None, None]
     qe = x[..., 0] * e[..., 0] + x[..., 1] * e[..., 1] / aspect ** 2
     se = e[..., 0] ** 2 + (e[..., 1] / aspect) ** 2
-    J0, J1, J2 = radial_moments(w0, qe, se, rays.R)
-    if density is None:
-        J = J0[..., None]
-    else:
-        P0, P1, P2 = ray_polynomial([density(c * rays.R) for c in (0.0, 0.5, 1.0)], rays.R[..., None])
-        J = P0 * J0[..., None] + P1 * J1[..., None] + P2 * J2[..., None]
-    return np.einsum("kvt,kvtm,kvtc->kmc", rays.Wt, J, _tensor(e, A0, B0)) / (4 * np.pi)
+    J = radial_moments(w0, qe, se, rays.R)
+    return _tensor_sum(rays, _along(rays, density), [A0 * Jk for Jk in J], [B0 * Jk for Jk in J])
 
 
 def dynamic_integral(rays, aspect, coefficients, density=None):
-    """∫_e ΔF w L dA per pair (K, M, 3), ΔF = (dA δ + dB ê ê)/(4π r³), (dA, dB) = coefficients(r);
-    density(y) gives L at the ray nodes y (K, V, nt, nu, 2) as (K, V, nt, nu, M) (None: L = 1)."""
+    """∫_e ΔF w L dA per pair (K, M, 3), ΔF = (dA δ + dB ê ê)/(4π r³), (dA, dB) = coefficients(r), with L
+    as in static_finite_part: the radial moments ∫_0^R (dA, dB) w r^(k−2) dr, k = 0, 1, 2, by Gauss."""
     r = rays.R[..., None] * rays.u
     dA, dB = coefficients(r)
-    wy = weight(rays.y, aspect) * rays.wu / (r * r)
-    wy = wy[..., None] if density is None else wy[..., None] * density(rays.y)
-    ia = rays.R[..., None] * np.einsum("kvtu,kvtum->kvtm", dA, wy)
-    ib = rays.R[..., None] * np.einsum("kvtu,kvtum->kvtm", dB, wy)
-    e = rays.e[..., None, :]
-    return np.einsum("kvt,kvtmc->kmc", rays.Wt, _tensor(e, ia, ib)) / (4 * np.pi)
+    base = weight(rays.y, aspect) * rays.wu / (r * r) * rays.R[..., None]
+    iso = [np.sum(dA * base * r ** k, axis=-1) for k in range(3)]
+    aniso = [np.sum(dB * base * r ** k, axis=-1) for k in range(3)]
+    return _tensor_sum(rays, _along(rays, density), iso, aniso)
 
 
-def element_rule(edges, centre, nt, nu):
+def element_rule(edges, centre, nt, nu, weighted=True):
     """A rule for ∫_e f w dA over every element (regular f): polar about `centre` (E, 2) inside it.
-    Returns points (E, Q, 2) and weights (E, Q) that include w(y)."""
+    Returns points (E, Q, 2) and weights (E, Q) that include w(y) (weighted=False: ∫_e f dA)."""
     rays = Rays(edges, centre, np.arange(len(centre)), nt, nu, cluster=False)
     r = rays.R[..., None] * rays.u
-    wts = rays.Wt[..., None] * rays.wu * r * rays.R[..., None] * weight(rays.y, edges.aspect)
+    wts = rays.Wt[..., None] * rays.wu * r * rays.R[..., None]
+    if weighted:
+        wts = wts * weight(rays.y, edges.aspect)
     E = len(centre)
     # Nodes of ignored (padding) edges carry no weight; put them on a vertex, away from any collocation point.
     pts = np.where((rays.Wt != 0)[..., None, None], rays.y, edges.verts[:, :1, None, None, :])

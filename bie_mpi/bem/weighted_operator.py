@@ -21,11 +21,12 @@ from .operator import Operator
 
 # Element rules (nt boundary nodes per edge × nu radial nodes), fine within MID_FACTOR diameters of
 # the point, coarse beyond: static 1/r³ part, dynamic remainder.
-STATIC_RULES, DYNAMIC_RULES = ((5, 5), (3, 3)), ((4, 4), (2, 2))
-MID_FACTOR = 4.0
+STATIC_RULES, DYNAMIC_RULES = ((3, 3, 5), (2, 2, 4)), (None, (2, 2, 3))
+REFERENCE_RULE = (6, 6)
+MID_FACTOR = 2.5
 # Rays from x_p for near pairs: boundary nodes per edge of the static part (radial integrals in
 # closed form); boundary × radial nodes of the dynamic remainder, and its near radius (diameters).
-NEAR_T = 24
+NEAR_T, NEAR_FACTOR = 24, 1.5
 DYNAMIC_T, DYNAMIC_U, DYNAMIC_NEAR = 8, 6, 1.5
 # Rows per chunk (the (rows × elements) temporaries of one quadrature point).
 ROW_CHUNK = 64
@@ -41,21 +42,30 @@ class WeightedColumns:
         self.diam = 2.0 * np.linalg.norm(verts - self.centroids[:, None, :], axis=2).max(axis=1)
         self.scale = 1.0 / rays.weight(basis.points, aspect)            # (E, M), the same in every image
         elems = np.arange(len(verts))
+        ref = _compress(*rays.element_rule(self.edges, self.centroids, *REFERENCE_RULE))
+        ref_w = ref[1][..., None] * basis.values(ref[0], elems, image)
         self.rules = {}
         for kind, pair in (("static", STATIC_RULES), ("dynamic", DYNAMIC_RULES if dynamic else ())):
             self.rules[kind] = []
-            for nt, nu in pair:
+            for spec in pair:
+                if spec is None:
+                    self.rules[kind].append(None)
+                    continue
+                nt, nu, degree = spec
                 pts, wts = _compress(*rays.element_rule(self.edges, self.centroids, nt, nu))
-                self.rules[kind].append((pts, wts[..., None] * basis.values(pts, elems, image)))
+                wts = wts[..., None] * basis.values(pts, elems, image)
+                self.rules[kind].append((pts, _fit_moments(pts, wts, *ref, ref_w, self.centroids, self.diam, degree)))
 
 
 class WeightedOperator(Operator):
     """Operator of the √-weighted families; same interface as bem.operator.Operator, with `n` unknown
     points (M per element) in place of the mesh's elements."""
 
-    def __init__(self, mesh, k2a, nu, degree=0, **opts):
-        super().__init__(mesh, k2a, nu, **opts)
-        self.basis = Basis(mesh, degree)
+    def __init__(self, mesh, k2a, nu, basis, near_factor=None, **opts):
+        """basis: a bem.basis.Basis of the mesh (or its degree); near_factor: radius of the rays' pairs
+        (default NEAR_FACTOR)."""
+        super().__init__(mesh, k2a, nu, near_factor=NEAR_FACTOR if near_factor is None else near_factor, **opts)
+        self.basis = basis if isinstance(basis, Basis) else Basis(mesh, basis)
         self.m = self.basis.m
         self.n = mesh.n * self.m
         self.points = self.basis.points.reshape(-1, 2)
@@ -106,7 +116,8 @@ class WeightedOperator(Operator):
         p, e = self._near(x, cols, DYNAMIC_NEAR)
         if len(p):
             ray = rays.Rays(cols.edges, x[p], e, DYNAMIC_T, DYNAMIC_U)
-            density = None if self.m == 1 else (lambda y: self.basis.values(y, e, s))
+            density = None if self.m == 1 else (
+                lambda r: self.basis.values(ray.x[:, None, None, :] + r[..., None] * ray.e, e, s))
             f[p, e] = rays.dynamic_integral(ray, self.mesh.aspect, self._coefficients, density)
         return self._finish(f, cols)
 
@@ -114,6 +125,8 @@ class WeightedOperator(Operator):
         """The coarse element rule for every pair, the fine one within MID_FACTOR diameters: (P, E, M, 3)."""
         fine, coarse = rules
         f = _sum_rule(x, *coarse, kernel, dtype)
+        if fine is None:
+            return f
         p, e = self._near(x, cols, MID_FACTOR)
         pts, wts = fine[0][e], fine[1][e]
         r = pts - x[p][:, None, :]
@@ -149,6 +162,23 @@ class WeightedOperator(Operator):
         rhs = np.zeros((self.n, 2), dtype=complex)
         rhs[:, 0] = tau
         return rhs.reshape(-1)
+
+
+def _fit_moments(pts, wts, ref_pts, _, ref_w, centre, diam, degree):
+    """Weights (E, Q, M) corrected by least norm so that the rule integrates every monomial of degree ≤
+    `degree` (times w·L_j) as the reference rule does: W + Vᵀ(VVᵀ)⁻¹(m − VW), V the monomials at the nodes
+    (degree None: unchanged)."""
+    if degree is None:
+        return wts
+    exps = [(a, k - a) for k in range(degree + 1) for a in range(k + 1)]
+    def mono(y):
+        z = (y - centre[:, None, :]) / diam[:, None, None]
+        return np.stack([z[..., 0] ** a * z[..., 1] ** b for a, b in exps], axis=1)    # (E, nα, Q)
+    V = mono(pts) * (wts[..., 0] != 0)[:, None, :] if False else mono(pts)
+    m = np.einsum("eaq,eqj->eaj", mono(ref_pts), ref_w)
+    gram = np.einsum("eaq,ebq->eab", V, V)
+    lam = np.linalg.solve(gram, m - np.einsum("eaq,eqj->eaj", V, wts))
+    return wts + np.einsum("eaq,eaj->eqj", V, lam)
 
 
 def _compress(pts, wts):

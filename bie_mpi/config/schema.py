@@ -10,6 +10,20 @@ import shlex
 REQUIRED = object()
 AUTO = "auto"
 
+# mesh.element: piecewise-constant Δu (the seed's elements), or the √-weighted families Δu = w·φ with φ
+# constant or quadratic per element (bem.basis, bem.weighted_operator).
+ELEMENTS = ("sqrt_quadratic", "sqrt_constant", "constant")
+# What `auto` gives per family (docs/performance.md, "Element families"): sqrt_quadratic converges like
+# h³ and reads K from φ at the front, so 72 front elements, one ring and equal front pieces give ≤ 0.1 %
+# for 0 ≤ k2a ≤ 6 (curvature grading lengthens the pieces where the ellipse is flat, costing accuracy
+# there); its harmonics need MIN_PPW elements per wavelength for 0.5 %. Piecewise constants keep the
+# first version's tuned setting (256 with the two-mesh extrapolation, 4 rings, grading 1, 10 per wavelength).
+FAMILY_AUTO = {
+    "sqrt_quadratic": {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 7.0},
+    "sqrt_constant": {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 10.0},
+    "constant": {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0},
+}
+
 # mesh.richardson_n_front: auto turns the two-mesh extrapolation on without contact from this
 # n_front up, with the coarse mesh at AUTO_COARSE of it (176 for 256; measured: docs/performance.md,
 # "Two-mesh default"). Coarser pairs are not asymptotic enough to extrapolate (and with friction no
@@ -59,12 +73,14 @@ SCHEMA = {
         "tau": (1.0, float, _si, f"the shear traction amplitude on the faces in {SI_TEXT} [Pa]"),
     },
     "mesh": {
-        "n_front": (256, int, lambda v: 16 <= v <= MAX_N_FRONT and v % 4 == 0,
-                    f"elements along the whole front: a multiple of 4, 16..{MAX_N_FRONT}"),
-        "band_rings": (4, int, lambda v: 2 <= v <= 64, "rings of equal width along the front, 2..64"),
+        "element": ("sqrt_quadratic", str, lambda v: v in ELEMENTS,
+                    " | ".join(ELEMENTS) + " (Δu per element: w·quadratic, w·constant, constant)"),
+        "n_front": (AUTO, int, lambda v: 16 <= v <= MAX_N_FRONT and v % 4 == 0,
+                    f"auto or elements along the whole front: a multiple of 4, 16..{MAX_N_FRONT}"),
+        "band_rings": (AUTO, int, lambda v: 1 <= v <= 64, "auto or rings of equal width along the front, 1..64"),
         "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
-        "front_grading": (1.0, float, lambda v: 0.0 <= v <= 2.0,
-                          "exponent α of the curvature grading of the front pieces (length ∝ κ^−α), 0..2"),
+        "front_grading": (AUTO, float, lambda v: 0.0 <= v <= 2.0,
+                          "auto or exponent α of the curvature grading of the front pieces (length ∝ κ^−α), 0..2"),
         "richardson_n_front": (AUTO, int, lambda v: v == 0 or (16 <= v <= MAX_N_FRONT and v % 4 == 0),
                                "auto, 0 (off) or n_front of a coarser mesh whose SIFs extrapolate the main mesh's: "
                                "a multiple of 4, 16..mesh.n_front − 4"),
@@ -92,7 +108,8 @@ CONTACT = {
     "tol": (1e-8, float, lambda v: 1e-14 <= v <= 1e-2, "constraint residual max|y - q|/g to stop at, 1e-14..1e-2"),
     "max_iter": (3000, int, lambda v: 1 <= v <= 10 ** 6, "projection iterations at most, 1..1e6"),
     "step": (1.0, float, lambda v: 1e-4 <= v <= 1e4, "Douglas-Rachford step gamma [mu/a per radian], 1e-4..1e4"),
-    "min_ppw": (10.0, float, lambda v: 0 <= v <= 100, "elements per wavelength below which a harmonic takes the impedance closure, 0..100"),
+    "min_ppw": (AUTO, float, lambda v: 0 <= v <= 100,
+                "auto or elements per wavelength below which a harmonic takes the impedance closure, 0..100"),
     "anderson": (5, int, lambda v: 0 <= v <= 50, "Anderson mixing memory (0 = plain iteration), 0..50"),
     "report_every": (50, int, lambda v: v >= 1, "print the residual every n-th iteration (and the last), >= 1"),
 }

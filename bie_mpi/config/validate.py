@@ -5,7 +5,7 @@ import difflib
 import math
 
 from ..bem import mesh as meshmod
-from .schema import AUTO, AUTO_COARSE, AUTO_MIN_N_FRONT, CONTACT, REQUIRED, SCHEMA, CaseError
+from .schema import AUTO, AUTO_COARSE, AUTO_MIN_N_FRONT, CONTACT, FAMILY_AUTO, REQUIRED, SCHEMA, CaseError
 
 
 def auto_coarse(n_front):
@@ -14,10 +14,22 @@ def auto_coarse(n_front):
 
 
 def _resolve_auto(case, as_contact):
-    """Replace `auto`: two meshes (coarse auto_coarse) without contact when the coarse mesh admits the
+    """Replace `auto`: the mesh and min_ppw of the element family (schema.FAMILY_AUTO); for piecewise
+    constants two meshes (coarse auto_coarse) without contact when the coarse mesh admits the
     band (mesh.min_n_front; else one mesh), the tip fit on 2 rows with two meshes and on 4 with one
     (each the most accurate in docs/figures/speed_accuracy.png)."""
     mesh, solver = case["mesh"], case["solver"]
+    family = FAMILY_AUTO[mesh["element"]]
+    for key in ("n_front", "band_rings", "front_grading"):
+        if mesh[key] == AUTO:
+            mesh[key] = family[key]
+    if case["contact"] is not None and case["contact"]["min_ppw"] == AUTO:
+        case["contact"]["min_ppw"] = family["min_ppw"]
+    if mesh["element"] != "constant":
+        # the √-weighted families read the SIFs from φ at the front (results.sif.FrontValues): no fit
+        # over rows, and one mesh (their SIFs converge like h³, too fast for the order-1 extrapolation)
+        mesh["richardson_n_front"] = 0 if mesh["richardson_n_front"] == AUTO else mesh["richardson_n_front"]
+        solver["sif_rows"] = 0 if solver["sif_rows"] == AUTO else solver["sif_rows"]
     if mesh["richardson_n_front"] == AUTO:
         coarse = 0 if as_contact else auto_coarse(mesh["n_front"])
         aspect = case["crack"]["b"] / case["crack"]["a"]
@@ -128,6 +140,13 @@ def validate(raw, as_contact=False):
                 case[sec][key] = _coerce(f"{sec}.{key}", given[key], typ, check, allowed)
     _resolve_auto(case, as_contact or case["contact"] is not None)
     rows, rings = case["solver"]["sif_rows"], case["mesh"]["band_rings"]
+    element = case["mesh"]["element"]
+    if element != "constant" and (rows or case["mesh"]["richardson_n_front"]):
+        key = "solver.sif_rows" if rows else "mesh.richardson_n_front"
+        raise CaseError(f"{key} = {rows or case['mesh']['richardson_n_front']}: only for mesh.element = constant "
+                        f"(mesh.element = {element} reads the SIFs from φ at the front, on one mesh); use auto")
+    if element == "constant" and rings < 2:
+        raise CaseError(f"mesh.band_rings = {rings}: must be >= 2 for mesh.element = constant (the SIF fit reads 2 rows)")
     if rows > rings:
         raise CaseError(f"solver.sif_rows = {rows}: must be <= mesh.band_rings = {rings} (the SIF reads band rows)")
     coarse = case["mesh"]["richardson_n_front"]

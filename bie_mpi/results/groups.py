@@ -39,7 +39,8 @@ def sif_group(st, r_ii, r_iii, data):
 
 def mesh_group(st):
     m = st.mesh
-    return {"centroids": m.centroids * st.a, "areas": m.areas * st.a ** 2}, {"quarter": m.quarter}
+    return ({"centroids": st.points * st.a, "areas": st.areas * st.a ** 2},
+            {"quarter": m.quarter, "element": st.case["mesh"]["element"], "points_per_element": st.n // m.n})
 
 
 def no_contact_groups(st, du, du_coarse=None):
@@ -62,7 +63,7 @@ def contact_groups(st, grid, state, g):
     k_hat = st.sif(du_hat)                                     # each (K, M), complex
     k_t = [grid.to_samples(kh) for kh in k_hat]               # (Nt, M)
     k_max = [grid.peak(kt) for kt in k_t]
-    energy = friction.energy_balance(grid, st.mesh.areas, state, g)
+    energy = friction.energy_balance(grid, st.areas, state, g)
     omega = st.omega
     t_s = grid.theta / omega if omega > 0 else grid.theta
     slip = grid.to_samples(du_hat)

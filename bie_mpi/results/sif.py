@@ -124,6 +124,36 @@ class FrontStations:
         return root * cn / (4 * (1 - nu)), root * ct / 4
 
 
+class FrontValues:
+    """The SIFs of the √-weighted families from φ at the front, Δu = w·φ, w = √(1 − ρ²), ρ² = x1² + x2²/b²:
+    near the front 1 − ρ² = G d + O(d²), G = |∇ρ²| = 2√(X1² + X2²/b⁴), so eq. (26)–(27) become
+
+        K_II = √(2πG) φ·n / (4(1−ν)),   K_III = √(2πG) φ·t / 4,
+
+    with φ(X) = Σ_j L_j(X) Δu_j / w(y_j) from the front element's own nodal basis (bem.basis), at X the
+    front point nearest its centroid: one station per front element, no fit over rows."""
+
+    def __init__(self, mesh, basis):
+        self.elem = np.nonzero((mesh.ring == 0) & (mesh.station >= 0))[0]
+        _, beta, self.n = front_foot(mesh.centroids[self.elem], mesh.aspect)
+        X = np.stack([np.cos(beta), mesh.aspect * np.sin(beta)], axis=-1)
+        self.G = 2.0 * np.sqrt(X[:, 0] ** 2 + X[:, 1] ** 2 / mesh.aspect ** 4)
+        pts = basis.points[self.elem]
+        w = np.sqrt(np.maximum(0.0, 1.0 - pts[..., 0] ** 2 - (pts[..., 1] / mesh.aspect) ** 2))
+        self.L = basis.values(X[:, None, :], self.elem)[:, 0] / w        # (S, M): φ(X) = Σ_j L_j Δu_j / w_j
+        self.m = basis.m
+        self.beta = np.mod(beta, 2 * np.pi)
+
+    def sif(self, du, nu, method=None):
+        """Complex (K_II, K_III) at the stations from complex Δu (..., N·M, 2) at the collocation points."""
+        u = du.reshape(du.shape[:-2] + (-1, self.m, 2))[..., self.elem, :, :]     # (..., S, M, 2)
+        phi = np.einsum("sm,...smc->...sc", self.L, u)
+        un = np.sum(phi * self.n, axis=-1)
+        ut = phi[..., 1] * self.n[:, 0] - phi[..., 0] * self.n[:, 1]
+        root = np.sqrt(2 * np.pi * self.G)
+        return root * un / (4 * (1 - nu)), root * ut / 4
+
+
 def even_extrapolate(x, y, x0):
     """Value at x0 of y(x) even about x0, from the two samples nearest x0: y ≈ c0 + c2 (x − x0)²."""
     order = np.argsort(np.abs(x - x0))[:2]

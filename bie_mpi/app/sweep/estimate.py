@@ -13,6 +13,7 @@ import math
 
 from ... import config
 from ...bem import mesh as meshmod
+from ...bem.basis import points_per_element
 from .. import memory
 
 # The rates, fitted (non-negative least squares) to measured tasks of jobs/seed_figs.yaml by
@@ -36,7 +37,7 @@ def cost_terms(case, frictions, ranks=RANKS, mesh=None):
     {start, assembly_dynamic, assembly_static [element²], solve [unknown²], element [element·harmonic]},
     the last two summed over projection iterations as ITERATIONS per friction loop."""
     mesh = mesh or meshmod.build(case)
-    n = mesh.n
+    n = mesh.n * points_per_element(case["mesh"]["element"])   # unknown points
     k_res = memory.resolved_harmonics(case, mesh)
     groups = max(1, min(ranks, k_res))
     per_group = math.ceil(k_res / groups) if k_res else 0

@@ -26,7 +26,7 @@ def _factorised(st, frictions, comm):
     if st.coarse is not None:
         return None, None
     if all(f is None for f in frictions):               # no contact at all: H_1 alone
-        return None, HarmonicSet(comm, st.operator, st.mesh.n, [1], [0.0], 0.0, free=True)
+        return None, HarmonicSet(comm, st.operator, st.n, [1], [0.0], 0.0, free=True)
     return st.contact_set(comm, free=None in frictions)
 
 
@@ -39,7 +39,7 @@ def _solve_one(st, grid, hset, case_f, comm):
         return no_contact_groups(st, du.reshape(-1, 2)) if comm.rank == 0 else None
     st.case = case_f
     g = config.friction_strength(case_f)
-    state = fr.solve(hset, grid, st.mesh.n, g, case_f["contact"], comm, lambda m: None)
+    state = fr.solve(hset, grid, st.n, g, case_f["contact"], comm, lambda m: None)
     return contact_groups(st, grid, state, g) if comm.rank == 0 else None
 
 
