@@ -1,15 +1,15 @@
 # Elliptical crack a/b = 2 under a normally incident SV wave (shear along the major axis x1),
 # no contact: the seed's Figs 5-6, curve 1, at one frequency. Material of the seed's §4.
-# The default accuracy setting: the SIFs of n_front 256 extrapolated at order 1 in 1/n_front with
-# those of a coarser mesh (richardson_n_front: auto = 176 without contact), read with the tip fit on
-# 2 rows (sif_rows: auto). Measured against the exact static values and the project's converged
-# reference for 0 <= k2a <= 6, a/b = 1 and 2: |error| <= 0.24 %, 3-7 s per frequency on 2 ranks
-# (docs/performance.md, section 2). One mesh instead: --set mesh.richardson_n_front=0.
+# The default setting: Δu = w·φ with φ quadratic per element (w = √(1 − x1²/a² − x2²/b²)), 72
+# front elements, one ring, equal front pieces (auto), K read from φ at the front on one mesh.
+# Measured against the exact static values and the independent values of ../shared/reference for
+# 0 <= k2a <= 6, a/b = 1 and 2: |error| <= 0.1 % (README, "Accuracy"; docs/performance.md).
+# The first version's setting: --set mesh.element=constant (n_front 256 with the two-mesh extrapolation).
 material: {E: 200.0e9, nu: 0.25, rho: 7800.0}
 crack: {a: 1.0, b: 0.5}
 load: {k2a: 1.0, tau: 1.0}
 contact: null
-mesh: {n_front: 256, band_rings: 4, front_ratio: 1.0, richardson_n_front: auto}
-solver: {symmetry: quarter, sif_method: tip, sif_rows: auto}
+mesh: {element: sqrt_quadratic, n_front: auto, band_rings: auto, front_grading: auto}
+solver: {symmetry: quarter}
 petsc_options: ""
 output: {path: results/ellipse_a2.h5}

@@ -14,7 +14,7 @@ load: {k2a: 1.0, tau: 1.0}        # k2a = shear wave number x a; tau = amplitude
 contact:
   friction: 0.3                   # k_tau, the Coulomb coefficient
   normal_pressure: 1.0            # q_n [Pa] pressing the faces together: g/tau = k_tau q_n / tau = 0.3
-mesh: {n_front: 128, band_rings: 4, front_ratio: 1.0}   # coarse: keeps the run quick
-solver: {symmetry: quarter, sif_method: tip, sif_rows: 4}
+mesh: {element: sqrt_quadratic}   # the default mesh (auto: 72 front elements, one ring)
+solver: {symmetry: quarter}
 petsc_options: ""
 output: {path: results/penny_friction.h5}

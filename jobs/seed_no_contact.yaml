@@ -1,7 +1,6 @@
-# The no-contact curves of the seed's Figs 3-6 in the default two-mesh setting of
-# cases/penny.yaml (n_front 256 extrapolated with 176, tip estimator on 2 rows):
+# The no-contact curves of the seed's Figs 3-6 in the default setting of cases/penny.yaml
+# (mesh.element sqrt_quadratic, one mesh of 72 front elements):
 # |K_II/K_st| at beta = 0 and |K_III/K_st| at beta = 90 deg against k2a, a/b = 1 and 2.
-# Two meshes are for the no-contact problem only (friction curves: jobs/seed_figs.yaml).
 #   python -m bie_mpi.sweep list jobs/seed_no_contact.yaml --dry-run
 #   python -m bie_mpi.sweep run jobs/seed_no_contact.yaml --jobs 1 --ranks 2
 #   python -m bie_mpi.sweep merge jobs/seed_no_contact.yaml results/seed_no_contact.h5

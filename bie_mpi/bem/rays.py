@@ -127,6 +127,7 @@ class Rays:
         self.e = rel / self.R[..., None]
         theta_t = (rel[..., 0] * dp[..., 1] - rel[..., 1] * dp[..., 0]) / self.R ** 2
         self.Wt = np.where(ok, ws * dt * theta_t, 0.0)
+        self.on_front = np.broadcast_to(edges.arc[elem][..., None], self.R.shape)
         v, wv = gauss01(nu)
         self.u, self.wu = v * (2 - v), wv * 2 * (1 - v)
         self.x = x
@@ -138,7 +139,7 @@ def _tensor(e, c0, c1):
     return np.stack([c0 + c1 * e[..., 0] ** 2, c1 * e[..., 0] * e[..., 1], c0 + c1 * e[..., 1] ** 2], axis=-1)
 
 
-def radial_moments(w0, qe, se, R):
+def radial_moments(w0, qe, se, R, on_front=False):
     """(J0, J1, J2) = (f.p.∫_0^R w/r² dr, f.p.∫_0^R w/r dr, ∫_0^R w dr) in closed form along a ray, with
     w² = α + βu + γu² exactly (u = r/R; α = w0², β = −2R·qe, γ = −R²·se, qe = x1ê1 + x2ê2/b²,
     se = ê1² + ê2²/b²) and z = (2γu + β)/√Δ:
@@ -147,9 +148,10 @@ def radial_moments(w0, qe, se, R):
         ∫_0^1 √Q du = [(2γu + β)√Q/(4γ)]_0^1 − ((4αγ − β²)/(8γ√−γ)) [asin z]_0^1,
 
     (from ∫√Q/u² = −√Q/u + (β/2)∫du/(u√Q) + γ∫du/√Q and its kin); the finite parts add −w0/R + f1 ln R to
-    the first (f1 = −qe/w0) and w0 ln R to the second; J2 = R × the third."""
+    the first (f1 = −qe/w0) and w0 ln R to the second; J2 = R × the third. on_front: rays ending on the
+    front arc, where w = 0 exactly (α + β + γ would leave a rounding residue whose √ is ~1e-8)."""
     alpha, beta, gamma = w0 * w0, -2.0 * R * qe, -R * R * se
-    q1 = np.maximum(0.0, alpha + beta + gamma)
+    q1 = np.where(on_front, 0.0, np.maximum(0.0, alpha + beta + gamma))   # w² at the ray's end
     ra, rq, rg = np.sqrt(alpha), np.sqrt(q1), np.sqrt(-gamma)
     root = np.sqrt(beta * beta - 4.0 * alpha * gamma)
     dasin = np.arcsin(np.clip((2.0 * gamma + beta) / root, -1.0, 1.0)) - np.arcsin(np.clip(beta / root, -1.0, 1.0))
@@ -197,7 +199,7 @@ def static_finite_part(rays, aspect, A0, B0, density=None):
     w0 = weight(rays.x, aspect)[:, None, None]
     qe = x[..., 0] * e[..., 0] + x[..., 1] * e[..., 1] / aspect ** 2
     se = e[..., 0] ** 2 + (e[..., 1] / aspect) ** 2
-    J = radial_moments(w0, qe, se, rays.R)
+    J = radial_moments(w0, qe, se, rays.R, rays.on_front)
     return _tensor_sum(rays, _along(rays, density), [A0 * Jk for Jk in J], [B0 * Jk for Jk in J])
 
 

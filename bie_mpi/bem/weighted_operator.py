@@ -21,12 +21,12 @@ from .operator import Operator
 
 # Element rules (nt boundary nodes per edge × nu radial nodes), fine within MID_FACTOR diameters of
 # the point, coarse beyond: static 1/r³ part, dynamic remainder.
-STATIC_RULES, DYNAMIC_RULES = ((3, 3, 5), (2, 2, 4)), (None, (2, 2, 3))
+STATIC_RULES, DYNAMIC_RULES = ((4, 4, 6), (3, 3, 4)), (None, (2, 2, 3))
 REFERENCE_RULE = (6, 6)
-MID_FACTOR = 2.5
+MID_FACTOR = 3.0
 # Rays from x_p for near pairs: boundary nodes per edge of the static part (radial integrals in
 # closed form); boundary × radial nodes of the dynamic remainder, and its near radius (diameters).
-NEAR_T, NEAR_FACTOR = 24, 1.5
+NEAR_T, NEAR_FACTOR = 24, 2.0
 DYNAMIC_T, DYNAMIC_U, DYNAMIC_NEAR = 8, 6, 1.5
 # Rows per chunk (the (rows × elements) temporaries of one quadrature point).
 ROW_CHUNK = 64

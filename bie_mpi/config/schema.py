@@ -11,7 +11,9 @@ REQUIRED = object()
 AUTO = "auto"
 
 # mesh.element: piecewise-constant Δu (the seed's elements), or the √-weighted families Δu = w·φ with φ
-# constant or quadratic per element (bem.basis, bem.weighted_operator).
+# constant or quadratic per element (bem.basis, bem.weighted_operator). The shipped cases and the README
+# use sqrt_quadratic (the speed-accuracy chart's choice); a case file that does not name the family
+# keeps the meaning it had before the families existed (constant), so no old file changes its results.
 ELEMENTS = ("sqrt_quadratic", "sqrt_constant", "constant")
 # What `auto` gives per family (docs/performance.md, "Element families"): sqrt_quadratic converges like
 # h³ and reads K from φ at the front, so 72 front elements, one ring and equal front pieces give ≤ 0.1 %
@@ -73,7 +75,7 @@ SCHEMA = {
         "tau": (1.0, float, _si, f"the shear traction amplitude on the faces in {SI_TEXT} [Pa]"),
     },
     "mesh": {
-        "element": ("sqrt_quadratic", str, lambda v: v in ELEMENTS,
+        "element": ("constant", str, lambda v: v in ELEMENTS,
                     " | ".join(ELEMENTS) + " (Δu per element: w·quadratic, w·constant, constant)"),
         "n_front": (AUTO, int, lambda v: 16 <= v <= MAX_N_FRONT and v % 4 == 0,
                     f"auto or elements along the whole front: a multiple of 4, 16..{MAX_N_FRONT}"),
@@ -88,7 +90,9 @@ SCHEMA = {
     "solver": {
         "symmetry": ("quarter", str, lambda v: v in ("quarter", "full"), "quarter | full"),
         "sif_method": ("tip", str, lambda v: v in ("tip", "sqrt", "front"), "tip | sqrt | front"),
-        "sif_rows": (AUTO, int, lambda v: 2 <= v <= 8, "auto or element rows used by the SIF fit, 2..8"),
+        "sif_rows": (AUTO, int, lambda v: v == 0 or 2 <= v <= 8,
+                     "auto, element rows used by the SIF fit of mesh.element = constant, 2..8, or 0 (none: the "
+                     "√-weighted families read K from φ at the front)"),
         "kernel": ("hybrid", str, lambda v: v in ("hybrid", "series", "closed"), "hybrid | series | closed"),
         "near_factor": (3.0, float, lambda v: 0 <= v <= 50, "refined quadrature within this many element sizes, 0..50"),
     },

@@ -145,6 +145,8 @@ def validate(raw, as_contact=False):
         key = "solver.sif_rows" if rows else "mesh.richardson_n_front"
         raise CaseError(f"{key} = {rows or case['mesh']['richardson_n_front']}: only for mesh.element = constant "
                         f"(mesh.element = {element} reads the SIFs from φ at the front, on one mesh); use auto")
+    if element == "constant" and rows == 0:
+        raise CaseError("solver.sif_rows = 0: mesh.element = constant needs 2..8 rows for its SIF fit (or auto)")
     if element == "constant" and rings < 2:
         raise CaseError(f"mesh.band_rings = {rings}: must be >= 2 for mesh.element = constant (the SIF fit reads 2 rows)")
     if rows > rings:

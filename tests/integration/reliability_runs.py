@@ -149,7 +149,7 @@ def sigterm_run(tmp_path, delay=1.0):
     `delay` s; return (exit status, seconds to stop, stdout after the signal, stderr, rank pids)."""
     out = tmp_path / "result.h5"
     cmd = [mpirun_executable(), "-n", "2", "--oversubscribe", python_executable(), "-m", "bie_mpi",
-           str(REPO_ROOT / "cases" / "penny.yaml"), "--set", "mesh.n_front=384", "--set", f"output.path={out}"]
+           str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"), "--set", "mesh.n_front=384", "--set", f"output.path={out}"]
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, env=mpi_env(), cwd=tmp_path, start_new_session=True)
     ranks = []
@@ -240,7 +240,7 @@ def _fault_rows(tmp):
     row("SIGTERM mid-run", "kill -TERM to mpirun's group 1 s into the assembly of n_front 384", folder, None,
         stopped, status=status, lines=err, extra=" to stop")
     t0 = time.perf_counter()
-    res = run_mpi(2, [str(REPO_ROOT / "cases" / "penny.yaml"), "--set", "mesh.n_front=64",
+    res = run_mpi(2, [str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"), "--set", "mesh.n_front=64",
                       "--set", f"output.path={folder / 'result.h5'}"], timeout=RUN_TIMEOUT, cwd=folder)
     row("re-run after SIGTERM", "same output path, n_front 64", folder, res, time.perf_counter() - t0)
     return rows

@@ -137,14 +137,14 @@ TINY_VARY = {"mesh.n_front": [96], "mesh.band_rings": [2], "solver.sif_rows": [2
 def _spec(folder, body=None, text=None):
     """folder/spec.yaml from a mapping (base: the penny) or verbatim `text`."""
     if text is None:
-        text = yaml.safe_dump({"base": str(REPO_ROOT / "cases" / "penny.yaml"), "output": "out", **body},
+        text = yaml.safe_dump({"base": str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"), "output": "out", **body},
                               sort_keys=False)
     return _file(folder, "spec.yaml", text)
 
 
 def _sweep_specs():
     """name -> (spec mapping or verbatim text, arguments, exit, fragment of the error line, what, fast)."""
-    base = str(REPO_ROOT / "cases" / "penny.yaml")
+    base = str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml")
     ok = lambda **kw: {"vary": {"load.k2a": [0.0, 1.0], **TINY_VARY}, "friction": [None, 0.3],  # noqa: E731
                        "contact": {"normal_pressure": 1.0}, **kw}
     cases = {

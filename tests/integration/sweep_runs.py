@@ -8,7 +8,7 @@ from mpi_util import REPO_ROOT, has_scalar, mpi_env, mpirun_executable, python_e
 # Every sweep test needs the complex build (tasks run `python -m bie_mpi` under mpirun).
 needs_complex = pytest.mark.skipif(not has_scalar("complex"), reason=skip_reason("complex"))
 
-PENNY = REPO_ROOT / "cases" / "penny.yaml"
+PENNY = REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"
 FIGS = REPO_ROOT / "postprocess" / "figs3to6.py"
 # A 4-task sweep (a/b = 1, 2; k2a = 0, 1; no contact, k_tau = 0.02, 0.3 at q_n = 1 Pa) on small meshes
 # with 4 odd harmonics: ~3-6 s per task on one rank, ~15 s for the whole sweep here.

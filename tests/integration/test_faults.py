@@ -111,7 +111,7 @@ def test_sigterm_mid_run_then_rerun(tmp_path):
     while any(alive(pid) for pid in ranks) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert not [pid for pid in ranks if alive(pid)]
-    res = run_mpi(2, [str(REPO_ROOT / "cases" / "penny.yaml"), "--set", "mesh.n_front=64",
+    res = run_mpi(2, [str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"), "--set", "mesh.n_front=64",
                       "--set", f"output.path={out}"], timeout=RUN_TIMEOUT, cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     assert out.is_file() and not list(tmp_path.rglob("*.tmp-*"))

@@ -9,7 +9,7 @@ import pytest
 
 from mpi_util import REPO_ROOT, has_scalar, run_mpi
 
-CASE = str(REPO_ROOT / "cases" / "penny_friction.yaml")
+CASE = str(REPO_ROOT / "tests" / "cases" / "penny_friction_constant.yaml")
 # k2a = 1.5 on n_front 64: harmonics 1 and 3 are resolved (assembled), 5 and 7 take the closure.
 SMALL = ["--set", "mesh.n_front=64", "--set", "contact.harmonics=4", "--set", "load.k2a=1.5",
          "--set", "contact.tol=1e-11", "--set", "contact.report_every=1000"]

@@ -22,7 +22,7 @@ RUN_TIMEOUT = 300
 BAD_TIMEOUT = 60
 # Small mesh and frequency for every run here (the brief's choice).
 SMALL = ["--set", "mesh.n_front=96", "--set", "load.k2a=1.5"]
-PENNY = str(REPO_ROOT / "cases" / "penny.yaml")
+PENNY = str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml")
 ERROR_PREFIX = "bie_mpi: error:"
 
 

@@ -73,7 +73,7 @@ def test_sbatch_array_sweep(cluster, tmp_path):
     out = tmp_path / "sweep"
     spec = tmp_path / "spec.yaml"
     spec.write_text(yaml.safe_dump({
-        "base": str(REPO_ROOT / "cases" / "penny.yaml"),
+        "base": str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"),
         "vary": {"load.k2a": [0.0, 1.0], "mesh.n_front": [64]},
         "friction": [None, 0.3],
         "contact": {"normal_pressure": 1.0},

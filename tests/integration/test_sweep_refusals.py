@@ -20,7 +20,7 @@ from sweep_runs import SWEEP_TIMEOUT, needs_complex, ok, run_sweep, task_files, 
 
 pytestmark = needs_complex
 
-PENNY = str(REPO_ROOT / "cases" / "penny.yaml")
+PENNY = str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml")
 # A task and the one-case run of its resolved case: the same matrices and LU on one rank (measured:
 # identical); 1e-10 relative, as asked.
 SIF_RTOL = 1e-10
@@ -104,7 +104,7 @@ def test_extra_varied_key_is_a_curve_level(tmp_path):
 def test_petsc_options_of_the_base_case_apply_to_the_tasks(tmp_path):
     """A base case asking for an inexact solve: the task fails in one line like the CLI does (exit 1, no
     task file), rather than solving by LU under a recorded case that says otherwise."""
-    text = (REPO_ROOT / "cases" / "penny.yaml").read_text()
+    text = (REPO_ROOT / "tests" / "cases" / "penny_constant.yaml").read_text()
     (tmp_path / "base.yaml").write_text(text.replace('petsc_options: ""', 'petsc_options: "-ksp_type gmres '
                                                      '-pc_type jacobi -ksp_rtol 1e-3"'))
     spec = {"base": "base.yaml", "vary": {"load.k2a": [1.0], **TINY_VARY}, "friction": [None],

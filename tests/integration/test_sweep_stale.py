@@ -22,7 +22,7 @@ pytestmark = needs_complex
 
 VARY = {"crack.b": [1.0], "load.k2a": [0.0, 1.0], "mesh.n_front": [96], "mesh.band_rings": [2],
         "solver.sif_rows": [2], "contact.harmonics": [4]}
-SMALL = {"base": str(REPO_ROOT / "cases" / "penny.yaml"), "vary": VARY, "friction": [None, 0.3],
+SMALL = {"base": str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"), "vary": VARY, "friction": [None, 0.3],
          "contact": {"normal_pressure": 1.0}, "output": "out"}
 RUN = ("--jobs", "2", "--ranks", "1")
 # The same tasks on the same rank count are the same floating-point operations (measured: identical).
@@ -132,7 +132,7 @@ def test_inserted_k2a_runs_only_the_new_task(first, tmp_path):
 def test_merge_without_rerun_is_refused_naming_the_key(first, tmp_path, change, key):
     """(c) a spec (or its base case file) changed after the tasks ran: `list` marks the tasks stale and
     `merge` refuses, naming the first task, its file and the first differing key; nothing is written."""
-    (tmp_path / "edited.yaml").write_text((REPO_ROOT / "cases" / "penny.yaml").read_text().replace("nu: 0.25", "nu: 0.3"))
+    (tmp_path / "edited.yaml").write_text((REPO_ROOT / "tests" / "cases" / "penny_constant.yaml").read_text().replace("nu: 0.25", "nu: 0.3"))
     here = copy_of(first, tmp_path, dict(SMALL, **change))
     listed = ok(run_sweep("list", here / "spec.yaml")).stdout
     assert listed.count("[stale: ") == 2 and key in listed, listed

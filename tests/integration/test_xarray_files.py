@@ -12,7 +12,7 @@ xr = pytest.importorskip("xarray")
 pytest.importorskip("h5netcdf")
 pytestmark = [pytest.mark.mpi, needs_complex, pytest.mark.skipif(not has_mpirun(), reason="mpirun not found")]
 
-FRICTION = REPO_ROOT / "cases" / "penny_friction.yaml"
+FRICTION = REPO_ROOT / "tests" / "cases" / "penny_friction_constant.yaml"
 SMALL = ["--set", "mesh.n_front=64", "--set", "contact.harmonics=4"]
 RUN_TIMEOUT = 300
 # Each group of a friction run: {variable: dims} of its main arrays.

@@ -12,8 +12,8 @@ from mpi_util import REPO_ROOT, has_scalar, mpi_env, python_executable, run_comm
 pytestmark = pytest.mark.skipif(not has_scalar("complex"), reason=skip_reason("complex"))
 
 SCRIPT = REPO_ROOT / "postprocess" / "fig2_contact_maps.py"
-CASE = REPO_ROOT / "cases" / "penny_friction.yaml"
-PENNY = REPO_ROOT / "cases" / "penny.yaml"
+CASE = REPO_ROOT / "tests" / "cases" / "penny_friction_constant.yaml"
+PENNY = REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"
 # A solver run on these small meshes takes ~2 s, the figure ~2 s.
 RUN_TIMEOUT = 300
 FIG_TIMEOUT = 120

@@ -11,8 +11,8 @@ import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
 from bie_mpi.config import CaseError
 from mpi_util import REPO_ROOT, mpi_env, python_executable
 
-PENNY = REPO_ROOT / "cases" / "penny.yaml"
-FRICTION = REPO_ROOT / "cases" / "penny_friction.yaml"
+PENNY = REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"
+FRICTION = REPO_ROOT / "tests" / "cases" / "penny_friction_constant.yaml"
 SMALL = {"mesh.n_front": 64, "mesh.richardson_n_front": 0}
 # The same arithmetic through the API and through the file: only rounding of the HDF5 round trip (none).
 SAME = 1e-14

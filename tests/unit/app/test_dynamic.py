@@ -53,7 +53,7 @@ _cache = {}
 def solve(n_front, k2a, **solver):
     key = (n_front, float(k2a), tuple(sorted(solver.items())))
     if key not in _cache:
-        raw = yaml.safe_load((REPO_ROOT / "cases" / "penny.yaml").read_text())
+        raw = yaml.safe_load((REPO_ROOT / "tests" / "cases" / "penny_constant.yaml").read_text())
         raw["mesh"]["n_front"] = n_front
         raw["load"]["k2a"] = float(k2a)
         raw["solver"].update(solver)
@@ -74,7 +74,7 @@ def curve(n_front, ks=K2A):
 
 @pytest.mark.parametrize("k2a", sorted(REFERENCE))
 def test_default_setting_reference_values(k2a):
-    raw = yaml.safe_load((REPO_ROOT / "cases" / "penny.yaml").read_text())
+    raw = yaml.safe_load((REPO_ROOT / "tests" / "cases" / "penny_constant.yaml").read_text())
     nf = raw["mesh"]["n_front"]
     assert nf == 256
     r = ratios(solve(nf, k2a))
@@ -155,7 +155,7 @@ def test_harmonics_sharing_static_rows_give_the_same_blocks():
     """Setting.operator with contact shares the static part of each row chunk between harmonics
     (computed once): the blocks equal those of independent operators, bit for bit."""
     from bie_mpi.app.setting import Setting
-    raw = yaml.safe_load((REPO_ROOT / "cases" / "penny_friction.yaml").read_text())
+    raw = yaml.safe_load((REPO_ROOT / "tests" / "cases" / "penny_friction_constant.yaml").read_text())
     raw["mesh"] = {"n_front": 64}
     st = Setting(casemod.validate(raw))
     assert st.static_cache == {}

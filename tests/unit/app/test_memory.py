@@ -44,9 +44,9 @@ def test_memory_estimate_matches_measured_peaks():
 
 
 def test_memory_estimate_covers_a_contact_run():
-    """cases/penny_friction.yaml (n_front 128, 16 harmonics, complex), measured peak RSS per rank:
+    """tests/cases/penny_friction_constant.yaml (n_front 128, 16 harmonics, complex), measured peak RSS per rank:
     0.334 GB on 1 rank, 0.288 GB on 2 (LU in place); covered, overstated by at most 30 %."""
-    case = casemod.validate(yaml.safe_load((REPO_ROOT / "cases" / "penny_friction.yaml").read_text()))
+    case = casemod.validate(yaml.safe_load((REPO_ROOT / "tests" / "cases" / "penny_friction_constant.yaml").read_text()))
     for ranks, measured in ((1, 0.334e9), (2, 0.288e9)):
         est = memory.estimate(case, meshmod.build(case), ranks=ranks)["per_rank"]
         assert measured <= est <= 1.3 * measured, (ranks, est)

@@ -4,7 +4,7 @@ import yaml
 from bie_mpi.app.sweep.spec import task_case
 from mpi_util import REPO_ROOT
 
-PENNY = REPO_ROOT / "cases" / "penny.yaml"
+PENNY = REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"
 
 
 def test_no_contact_curve_on_friction_factorisations_resolves_auto_as_contact():
