@@ -35,7 +35,7 @@ class Setting:
             self.stations = FrontStations(self.mesh, self.sv["sif_rows"])
             self.points, self.areas = self.mesh.centroids, self.mesh.areas
         else:
-            self.basis = Basis(self.mesh, self.degree)
+            self.basis = self._basis()
             self.stations = FrontValues(self.mesh, self.basis)
             self.points = self.basis.points.reshape(-1, 2)
             self.areas = self.basis.point_areas(rays.Edges(self.mesh.verts, self.mesh.aspect)).reshape(-1)
@@ -45,6 +45,13 @@ class Setting:
         self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
         self.static_cache = {} if case["contact"] is not None else None
         self.coarse = self._coarse_setting()
+
+    def _basis(self):
+        """The family's basis; on the whole crack the mirrored quadrant basis (Basis.mirrored)."""
+        if self.mesh.quarter:
+            return Basis(self.mesh, self.degree)
+        quarter = meshmod.build({**self.case, "solver": {**self.sv, "symmetry": "quarter"}})
+        return Basis.mirrored(Basis(quarter, self.degree))
 
     def _coarse_setting(self):
         """The Setting of the coarse mesh of the Richardson extrapolation (None when off)."""

@@ -67,6 +67,20 @@ class Basis:
         eta = np.sum(rel * ax[:, 1].reshape(shape + (2,)), axis=-1) / sp[:, 1].reshape(shape)
         return np.stack([xi ** a * eta ** b for a, b in self.exps], axis=-1)
 
+    @classmethod
+    def mirrored(cls, quarter):
+        """The basis of the whole crack (bem.mesh.full_from_quarter) whose image elements carry the mirrored
+        quadrant basis, so that a full-crack solve is the quarter solve's exact mirror image."""
+        full = cls.__new__(cls)
+        full.degree, full.exps, full.m = quarter.degree, quarter.exps, quarter.m
+        mirrors = np.array(meshmod.MIRRORS)[:, None, :]                  # (4 images, 1, 2)
+        full.centre = (quarter.centre[None] * mirrors).reshape(-1, 2)
+        full.points = (quarter.points[None] * mirrors[:, :, None, :]).reshape(-1, quarter.m, 2)
+        full.axes = (quarter.axes[None] * mirrors[:, :, None, :]).reshape(-1, 2, 2)
+        full.spread = np.tile(quarter.spread, (4, 1))
+        full.coef = np.tile(quarter.coef, (4, 1, 1))
+        return full
+
     def point_areas(self, edges):
         """∫_e L_j dA (N, M), exact on the curved elements (bem.rays.Edges): the area each unknown point
         stands for in sums over the crack (energy); they add up to the element areas."""

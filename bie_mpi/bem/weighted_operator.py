@@ -1,17 +1,22 @@
-"""Influence blocks of the √-weighted family (mesh.element = sqrt): Δu = w·φ, φ constant per element.
+"""Influence blocks of the √-weighted families (mesh.element = sqrt_constant, sqrt_quadratic): Δu = w·φ.
 
-w(y) = √(1 − y1²/a² − y2²/b²) carries the crack's edge behaviour, so the static solution of the
-ellipse under uniform shear (Kassir–Sih: φ constant) lies in the span, and φ is smooth up to the
-front. The front elements are curved (their outer edge is the front arc: bem.rays.Edges), so the
-elements tile the ellipse. The unknown of element e is Δu at its centroid, w(c_e)·φ_e, so the rest
-of the solver (friction, energy, outputs) reads Δu as for piecewise constants:
+w(y) = √(1 − y1²/a² − y2²/b²) carries the crack's edge behaviour and φ is a polynomial of degree 0 or
+2 per element (bem.basis), so the static solution of the ellipse under uniform shear (Kassir–Sih:
+φ constant) lies in the span and φ is smooth up to the front. The front elements are curved (their
+outer edge is the front arc: bem.rays.Edges), so the elements tile the ellipse. The unknowns are Δu
+at the collocation points y_j, so the rest of the solver (friction, energy, outputs) reads them as
+it reads the centroid values of piecewise constants:
 
-    H[p, e, α, β] = −(1/w(c_e)) ∫_{Ω_e} F_αβ(y − x_p) w(y) dy.
+    H[p, (e, j), α, β] = −(1/w(y_j)) ∫_{Ω_e} F_αβ(y − x_p) w(y) L_j(y) dy,   x_p the collocation points.
 
-Quadrature (bem.rays): near pairs (centroid distance below near_factor diameters, the element itself
-included) by rays from x_p with the static radial finite part in closed form; the rest by an
-element rule (polar about the centroid, w in its weights), with more points for the static part,
-whose 1/r³ decays fast but is large near the rows, than for the smooth dynamic remainder.
+Quadrature, by distance d from x_p to the element's centroid in element diameters:
+  d < NEAR_FACTOR (the own element always): rays from x_p (bem.rays), the static radial finite parts
+      in closed form, sinh-clustered boundary nodes; the dynamic remainder on rays for d < DYNAMIC_NEAR;
+  d < MID_FACTOR: the fine element rule of the static part; beyond: the coarse rules;
+element rules are polar about the centroid (w·L_j in their weights), their weights corrected to
+integrate the monomials up to a degree as the REFERENCE_RULE does (_fit_moments); the dynamic
+remainder's coefficients come from a table (kernels.CoefficientTable). Measured accuracy of these
+choices: docs/performance.md, "Element families".
 """
 import numpy as np
 
@@ -19,8 +24,8 @@ from . import kernels, mesh as meshmod, rays, singular
 from .basis import Basis
 from .operator import Operator
 
-# Element rules (nt boundary nodes per edge × nu radial nodes), fine within MID_FACTOR diameters of
-# the point, coarse beyond: static 1/r³ part, dynamic remainder.
+# Element rules (nt boundary nodes per edge, nu radial nodes, moments fitted up to this degree or None),
+# (fine within MID_FACTOR diameters, coarse beyond): static 1/r³ part, dynamic remainder (one rule).
 STATIC_RULES, DYNAMIC_RULES = ((4, 4, 6), (3, 3, 4)), (None, (2, 2, 3))
 REFERENCE_RULE = (6, 6)
 MID_FACTOR = 3.0
@@ -28,7 +33,7 @@ MID_FACTOR = 3.0
 # closed form); boundary × radial nodes of the dynamic remainder, and its near radius (diameters).
 NEAR_T, NEAR_FACTOR = 24, 2.0
 DYNAMIC_T, DYNAMIC_U, DYNAMIC_NEAR = 8, 6, 1.5
-# Rows per chunk (the (rows × elements) temporaries of one quadrature point).
+# Rows per chunk: bounds the (rows × elements × rule nodes) temporaries to a few tens of MB.
 ROW_CHUNK = 64
 
 
@@ -44,17 +49,16 @@ class WeightedColumns:
         elems = np.arange(len(verts))
         ref = _compress(*rays.element_rule(self.edges, self.centroids, *REFERENCE_RULE))
         ref_w = ref[1][..., None] * basis.values(ref[0], elems, image)
-        self.rules = {}
-        for kind, pair in (("static", STATIC_RULES), ("dynamic", DYNAMIC_RULES if dynamic else ())):
-            self.rules[kind] = []
-            for spec in pair:
-                if spec is None:
-                    self.rules[kind].append(None)
-                    continue
-                nt, nu, degree = spec
-                pts, wts = _compress(*rays.element_rule(self.edges, self.centroids, nt, nu))
-                wts = wts[..., None] * basis.values(pts, elems, image)
-                self.rules[kind].append((pts, _fit_moments(pts, wts, *ref, ref_w, self.centroids, self.diam, degree)))
+
+        def rule(spec):
+            if spec is None:
+                return None
+            nt, nu, degree = spec
+            pts, wts = _compress(*rays.element_rule(self.edges, self.centroids, nt, nu))
+            wts = wts[..., None] * basis.values(pts, elems, image)
+            return pts, _fit_moments(pts, wts, ref[0], ref_w, self.centroids, self.diam, degree)
+        self.rules = {"static": [rule(s) for s in STATIC_RULES],
+                      "dynamic": [rule(s) for s in DYNAMIC_RULES] if dynamic else []}
 
 
 class WeightedOperator(Operator):
@@ -164,17 +168,18 @@ class WeightedOperator(Operator):
         return rhs.reshape(-1)
 
 
-def _fit_moments(pts, wts, ref_pts, _, ref_w, centre, diam, degree):
+def _fit_moments(pts, wts, ref_pts, ref_w, centre, diam, degree):
     """Weights (E, Q, M) corrected by least norm so that the rule integrates every monomial of degree ≤
     `degree` (times w·L_j) as the reference rule does: W + Vᵀ(VVᵀ)⁻¹(m − VW), V the monomials at the nodes
     (degree None: unchanged)."""
     if degree is None:
         return wts
     exps = [(a, k - a) for k in range(degree + 1) for a in range(k + 1)]
+
     def mono(y):
         z = (y - centre[:, None, :]) / diam[:, None, None]
         return np.stack([z[..., 0] ** a * z[..., 1] ** b for a, b in exps], axis=1)    # (E, nα, Q)
-    V = mono(pts) * (wts[..., 0] != 0)[:, None, :] if False else mono(pts)
+    V = mono(pts)
     m = np.einsum("eaq,eqj->eaj", mono(ref_pts), ref_w)
     gram = np.einsum("eaq,ebq->eab", V, V)
     lam = np.linalg.solve(gram, m - np.einsum("eaq,eqj->eaj", V, wts))

@@ -51,24 +51,12 @@ def test_static_kassir_sih_to_quadrature_accuracy(aspect, n_front, degree):
     assert abs(r_ii - 1) < STATIC_K_TOL and abs(r_iii - 1) < STATIC_K_TOL
 
 
-def _mirrored_basis(q, full):
-    """The full mesh's basis whose image elements carry the mirrored quadrant basis (as the fold assumes)."""
-    bq, bf = Basis(q, 2), Basis(full, 2)
-    mirrors = np.array(meshmod.MIRRORS)[:, None, :]                      # (4, 1, 2)
-    bf.centre = (bq.centre[None] * mirrors).reshape(-1, 2)
-    bf.points = (bq.points[None] * mirrors[:, :, None, :]).reshape(-1, bq.m, 2)
-    bf.axes = (bq.axes[None] * mirrors[:, :, None, :]).reshape(-1, 2, 2)
-    bf.spread = np.tile(bq.spread, (4, 1))
-    bf.coef = np.tile(bq.coef, (4, 1, 1))
-    return bf
-
-
 def test_quarter_fold_equals_full_crack():
     """H_q[p, j] = Σ_s σ(s) H_full[p, s(j)] for the quadratic family (images use the mirrored basis)."""
     q = meshmod.build_quarter(0.7, 32, 1, 1.0, 0.0)
     full = meshmod.full_from_quarter(q)
     hq = WeightedOperator(q, 2.0, NU, 2).block(0, 12)
-    hf = WeightedOperator(full, 2.0, NU, _mirrored_basis(q, full)).block(0, 12).reshape(24, 4, q.n * 6, 2)
+    hf = WeightedOperator(full, 2.0, NU, Basis.mirrored(Basis(q, 2))).block(0, 12).reshape(24, 4, q.n * 6, 2)
     signs = np.array([[1, 1], [1, -1], [1, 1], [1, -1]])
     folded = np.einsum("psjb,sb->pjb", hf, signs).reshape(24, -1)
     assert np.abs(folded - hq).max() <= FOLD_TOL * np.abs(hq).max()

@@ -29,16 +29,23 @@ QUASI_STATIC = 5e-3
 COMM = MPI.COMM_SELF
 
 
-def make_case(k2a, g, harmonics=8, n_front=64, **contact):
+# The element families the loop is checked on, with their test meshes (sqrt_quadratic: the default
+# family, on a coarse mesh of its own; its static solution is exact, so its checks are sharper).
+FAMILY_MESH = {"constant": {"element": "constant", "n_front": 64},
+               "sqrt_quadratic": {"element": "sqrt_quadratic", "n_front": 40}}
+
+
+def make_case(k2a, g, harmonics=8, n_front=64, element="constant", **contact):
     """The penny at k2a pressed with q_n = 1 and kτ = g (silent loop stopping at LOOP_TOL)."""
-    return build_case(1.0, k2a, g, mesh={"n_front": n_front}, contact={"harmonics": harmonics, "tol": LOOP_TOL, **contact})
+    mesh = {**FAMILY_MESH[element], **({} if element != "constant" else {"n_front": n_front})}
+    return build_case(1.0, k2a, g, mesh=mesh, contact={"harmonics": harmonics, "tol": LOOP_TOL, **contact})
 
 
 def solve(st, g, orders=None):
     c = st.case["contact"]
     grid = friction.TimeGrid(odd_orders(c["harmonics"]) if orders is None else orders)
-    hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"])
-    state = friction.solve(hset, grid, st.mesh.n, g, c, COMM, lambda m: None)
+    hset = HarmonicSet(COMM, st.operator, st.n, grid.orders, c["step"] * grid.rate, c["min_ppw"])
+    state = friction.solve(hset, grid, st.n, g, c, COMM, lambda m: None)
     hset.destroy()
     return grid, state
 
@@ -89,9 +96,10 @@ def test_project_disk():
     assert np.allclose(q, [[0.6, 0.8], [0.1, 0.0], [0.0, 0.0]])
 
 
-@pytest.fixture(scope="module", params=[0.0, 0.05])
+@pytest.fixture(scope="module", params=[(k, f) for f in FAMILY_MESH for k in (0.0, 0.05)], ids=str)
 def quasi_static(request):
-    st = Setting(make_case(request.param, 0.3))
+    k2a, element = request.param
+    st = Setting(make_case(k2a, 0.3, element=element))
     return st, {g: solve(st, g) for g in (0.3, 0.02, 1.2)}
 
 
@@ -125,16 +133,16 @@ def test_quasi_static_full_stick(quasi_static):
 def _static_solution(st):
     from bie_mpi.solvers.dense import DenseSystem
     op = st.operator(0)                                      # the static operator, whatever k2a
-    sys_ = DenseSystem(COMM, st.mesh.n, 2, op.block, real_problem=True)
+    sys_ = DenseSystem(COMM, st.n, 2, op.block, real_problem=True)
     sys_.factor()
     du = sys_.solve(op.load()).reshape(-1, 2)
     sys_.destroy()
     return du
 
 
-@pytest.fixture(scope="module")
-def dynamic():
-    st = Setting(make_case(1.0, 0.3))
+@pytest.fixture(scope="module", params=list(FAMILY_MESH))
+def dynamic(request):
+    st = Setting(make_case(1.0, 0.3, element=request.param))
     return st, solve(st, 0.3)
 
 
@@ -161,7 +169,7 @@ def test_friction_law_at_every_sample(dynamic):
 def test_energy_balance(dynamic):
     """W_in = D + E_rad + E_num; D = g⟨|v|⟩ ≥ 0; E_rad ≥ 0 (radiation)."""
     st, (grid, state) = dynamic
-    e = friction.energy_balance(grid, st.mesh.areas, state, 0.3)
+    e = friction.energy_balance(grid, st.areas, state, 0.3)
     assert e["dissipation"] > 0 and e["radiated"] > 0
     total = e["dissipation"] + e["radiated"] + e["numerical"]
     assert abs(e["work_in"] - total) < 1e-7 * e["work_in"]
