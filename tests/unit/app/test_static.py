@@ -42,7 +42,7 @@ ELLIPSE_A2_CENTRE_DU1 = 0.759817
 
 
 def load_raw(name, **overrides):
-    raw = yaml.safe_load((REPO_ROOT / "cases" / f"{name}.yaml").read_text())
+    raw = yaml.safe_load((REPO_ROOT / "tests" / "cases" / f"{name}_constant.yaml").read_text())
     for path, value in overrides.items():
         sec, key = path.split("__")
         raw[sec][key] = value

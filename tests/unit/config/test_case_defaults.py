@@ -12,9 +12,10 @@ from raw_case import err, minimal
 def test_defaults_filled_in():
     case = validate(minimal())
     assert case["load"]["tau"] == 1.0
-    # no contact, n_front 256: the two-mesh default (richardson_n_front auto = 176, tip fit on 2 rows)
-    assert case["mesh"] == {"n_front": 256, "band_rings": 4, "front_ratio": 1.0, "front_grading": 1.0,
-                            "richardson_n_front": 176}
+    # a case that names no element family keeps the first version's meaning: piecewise constants, and for
+    # them auto is n_front 256 with the two-mesh default (richardson_n_front 176, tip fit on 2 rows)
+    assert case["mesh"] == {"element": "constant", "n_front": 256, "band_rings": 4, "front_ratio": 1.0,
+                            "front_grading": 1.0, "richardson_n_front": 176}
     assert case["solver"] == {"symmetry": "quarter", "sif_method": "tip", "sif_rows": 2,
                               "kernel": "hybrid", "near_factor": 3.0}
     assert case["petsc_options"] == ""
@@ -71,21 +72,51 @@ def test_auto_as_contact_and_explicit_values_win():
 
 
 @pytest.mark.parametrize("key,value", [("mesh.richardson_n_front", "Auto"), ("solver.sif_rows", "two"),
-                                       ("mesh.n_front", "auto")])
+                                       ("mesh.n_front", "Auto"), ("contact.harmonics", "auto")])
 def test_auto_only_where_allowed(key, value):
     raw = minimal()
     sec, k = key.split(".")
+    if sec == "contact":
+        raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0}
     raw.setdefault(sec, {})[k] = value
     msg = err(raw)
     assert msg.startswith(f"{key} = {value!r}: must be int, ")
-    assert msg.split(": must be int, ")[1].startswith("auto") == (key != "mesh.n_front")
+    assert msg.split(": must be int, ")[1].startswith("auto") == (key != "contact.harmonics")
+
+
+@pytest.mark.parametrize("element, want", [
+    ("constant", {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0}),
+    ("sqrt_quadratic", {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 7.0})])
+def test_auto_follows_the_element_family(element, want):
+    """mesh.n_front, band_rings, front_grading and contact.min_ppw `auto` are the family's (FAMILY_AUTO);
+    the √-weighted families read K from φ at the front: no rows, one mesh."""
+    raw = minimal()
+    raw["mesh"] = {"element": element}
+    raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0}
+    case = validate(raw)
+    got = {k: case["mesh"][k] for k in ("n_front", "band_rings", "front_grading")}
+    assert {**got, "min_ppw": case["contact"]["min_ppw"]} == want
+    if element != "constant":
+        assert case["solver"]["sif_rows"] == 0 and case["mesh"]["richardson_n_front"] == 0
+
+
+@pytest.mark.parametrize("mesh, solver, start", [
+    ({"element": "sqrt_quadratic", "richardson_n_front": 48}, {}, "mesh.richardson_n_front = 48: only for mesh.element = constant"),
+    ({"element": "sqrt_quadratic"}, {"sif_rows": 2}, "solver.sif_rows = 2: only for mesh.element = constant"),
+    ({"element": "constant", "band_rings": 1}, {}, "mesh.band_rings = 1: must be >= 2 for mesh.element = constant"),
+    ({"element": "constant"}, {"sif_rows": 0}, "solver.sif_rows = 0: mesh.element = constant needs 2..8 rows"),
+    ({"element": "linear"}, {}, "mesh.element = 'linear': must be sqrt_quadratic | sqrt_constant | constant")])
+def test_family_settings_refused(mesh, solver, start):
+    raw = minimal()
+    raw["mesh"], raw["solver"] = mesh, solver
+    assert err(raw).startswith(start)
 
 
 def test_defaults_function_leaves_out_required():
     d = defaults()
     assert "E" not in d["material"] and "k2a" not in d["load"]
     assert d["load"] == {"tau": 1.0}
-    assert d["mesh"]["n_front"] == 256
+    assert d["mesh"]["n_front"] == "auto" and d["mesh"]["element"] == "constant"
 
 
 def test_validate_does_not_mutate_input():
