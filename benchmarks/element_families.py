@@ -31,7 +31,7 @@ REF = {1: (1.14264, 1.13711, 1.05575, 1.07785), 2: (1.23556, 1.17948, 1.15484, 1
 SHAPES = ((1.0, "penny", 0), (0.5, "a/b = 2", 2))
 # (label, overrides): the first version's default, its single meshes, and the new families.
 SETTINGS = [("constant 256+176", {"mesh.element": "constant"}),
-            ("constant 128", {"mesh.element": "constant", "mesh.n_front": 128, "mesh.richardson_n_front": 0}),
+            ("constant 176", {"mesh.element": "constant", "mesh.n_front": 176, "mesh.richardson_n_front": 0}),
             ("constant 256", {"mesh.element": "constant", "mesh.n_front": 256, "mesh.richardson_n_front": 0})]
 SETTINGS += [(f"sqrt_constant {n}", {"mesh.element": "sqrt_constant", "mesh.n_front": n}) for n in (64, 128)]
 SETTINGS += [(f"sqrt_quadratic {n}", {"mesh.element": "sqrt_quadratic", "mesh.n_front": n})
@@ -42,6 +42,8 @@ def run_point(aspect, col, k, overrides):
     case = resolve(f"{ROOT}/cases/penny.yaml", {**overrides, "crack.b": aspect, "load.k2a": float(k),
                                                "output.path": "/tmp/element_families.h5"})
     r = bie_mpi.solve(case)
+    if r is None:                                   # not rank 0
+        return None
     ref = (1.0, 1.0) if k == 0 else REF[k][col:col + 2]
     errors = [a / b - 1 for a, b in zip(r.peak_ratios, ref)]
     h = meshmod.build(case).h
@@ -61,7 +63,12 @@ def main():
             if key in done:
                 continue
             t0 = time.perf_counter()
-            points = {k: run_point(aspect, col, k, overrides) for k in range(7)}
+            try:
+                points = {k: run_point(aspect, col, k, overrides) for k in range(7)}
+            except meshmod.MeshError as exc:                     # e.g. a/b = 2 below the band's n_front
+                if comm.rank == 0:
+                    print(f"{key}: skipped ({exc})", flush=True)
+                continue
             if comm.rank == 0:
                 worst = max(abs(e) for p in points.values() for e in p["errors"])
                 mean_s = sum(p["seconds"] for p in points.values()) / len(points)

@@ -15,14 +15,17 @@ AUTO = "auto"
 # use sqrt_quadratic (the speed-accuracy chart's choice); a case file that does not name the family
 # keeps the meaning it had before the families existed (constant), so no old file changes its results.
 ELEMENTS = ("sqrt_quadratic", "sqrt_constant", "constant")
-# What `auto` gives per family (docs/performance.md, "Element families"): sqrt_quadratic converges like
-# h³ and reads K from φ at the front, so 72 front elements, one ring and equal front pieces give ≤ 0.1 %
-# for 0 ≤ k2a ≤ 6 (curvature grading lengthens the pieces where the ellipse is flat, costing accuracy
-# there); its harmonics need MIN_PPW elements per wavelength for 0.5 %. Piecewise constants keep the
-# first version's tuned setting (256 with the two-mesh extrapolation, 4 rings, grading 1, 10 per wavelength).
+# What `auto` gives per family (docs/performance.md, "Element families"; benchmarks/element_families.py):
+# sqrt_quadratic converges like h³ and reads K from φ at the front: 72 front elements, one ring and equal
+# front pieces give ≤ 0.093 % (penny) and ≤ 0.014 % (a/b = 2) for 0 ≤ k2a ≤ 6 (curvature grading
+# lengthens the pieces where the ellipse is flat and costs accuracy there); every point with ≥ 7.0
+# elements per shear wavelength was within 0.5 % (min_ppw). sqrt_constant is exact statically but
+# converges slowly (3.4 % at 128); its points were within 0.5 % from 55 per wavelength. Piecewise
+# constants keep the first version's setting (256 with the two-mesh extrapolation, 4 rings, grading
+# 1, 10 per wavelength: their error is mostly not the wavelength's).
 FAMILY_AUTO = {
     "sqrt_quadratic": {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 7.0},
-    "sqrt_constant": {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 10.0},
+    "sqrt_constant": {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 55.0},
     "constant": {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0},
 }
 
