@@ -18,7 +18,8 @@ Entry = namedtuple("Entry", "dims units description")
 # "dimension but not variable" scales.
 DIMS = {
     "beta": Dim(("beta_deg",), None, "front stations (polar angle β of the front point (a cos β, b sin β))"),
-    "element": Dim((), None, "mesh elements (piecewise-constant, collocated at their centroids)"),
+    "element": Dim((), None, "unknown points: the element centroids (mesh.element = constant) or the "
+                             "collocation points, /mesh points_per_element per element (√-weighted families)"),
     "component": Dim((), ("x1", "x2"), "tangential component along x1 (the load's direction) or x2"),
     "order": Dim(("orders",), None, "odd harmonic orders k of the periodic solution"),
     "time": Dim(("theta", "t"), None, "time samples θ_j = 2πj/Nt over one period"),
@@ -30,8 +31,8 @@ _K = "Pa m^0.5"
 _STATIONS = "at the front stations"
 DATASETS = {
     # /mesh
-    "centroids": Entry(("element", "component"), "m", "element centroids (x1, x2)"),
-    "areas": Entry(("element",), "m^2", "element areas"),
+    "centroids": Entry(("element", "component"), "m", "the unknown points (x1, x2): element centroids or collocation points"),
+    "areas": Entry(("element",), "m^2", "the area each unknown point stands for (element areas; ∫ L_j dA per collocation point)"),
     # /solution
     "du": Entry(("element", "component"), "m", "complex amplitude of the displacement jump Δu at the centroids"),
     "du_hat": Entry(("order", "element", "component"), "m", "odd harmonics of the displacement jump Δu at the centroids"),
