@@ -28,7 +28,7 @@ def sif_group(st, r_ii, r_iii, data):
     """/sif: K datasets (units τ√a in, Pa √m out), the ratios r at the stations and their front values."""
     at_0, at_90 = st.at_front(r_ii, r_iii)
     attrs = {"KII_max_over_static_beta0": at_0, "KIII_max_over_static_beta90": at_90,
-             "method": st.sv["sif_method"], "rows": st.sv["sif_rows"],
+             "method": st.sv["sif_method"] if st.basis is None else "phi_at_front", "rows": st.sv["sif_rows"],
              "richardson_n_front": st.case["mesh"]["richardson_n_front"]}
     root_a = st.tau * np.sqrt(st.a)
     data = {k: v * root_a if k.startswith("K") else v for k, v in data.items()}
