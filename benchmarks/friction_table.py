@@ -1,7 +1,7 @@
 """Frictional contact at several friction strengths sharing one set of factorisations.
 
     mpirun -n 2 .venv/bin/python benchmarks/friction_table.py --aspect 1 --k2a 0.05,1,3,5 \
-        --g 0.001,0.02,0.3,0.9,2.0 [--n-front 256] [--harmonics 16] [--json PATH]
+        --g 0.001,0.02,0.3,0.9,2.0 [--element sqrt_quadratic] [--n-front auto] [--harmonics 16] [--json PATH]
 
 For each k2a the harmonics are assembled and factorised once (HarmonicSet), then the projection
 loop runs for every g = kτ q_n/τ: prints iterations, loop time, |K_II/K_st|(β=0) and
@@ -24,7 +24,7 @@ import harness  # noqa: E402
 
 def make_case(args, k2a):
     """The contact case of one frequency: the arguments' shape, mesh, harmonics and min_ppw."""
-    return config.build_case(args.aspect, k2a, friction=harness.CASE_FRICTION, mesh={"n_front": args.n_front},
+    return config.build_case(args.aspect, k2a, friction=harness.CASE_FRICTION, mesh={"element": args.element, "n_front": args.n_front},
                              contact={"harmonics": args.harmonics, "min_ppw": args.min_ppw})
 
 
@@ -34,12 +34,12 @@ def table_row(st, grid, hset, state, g, loop, setup):
     r0, r90 = st.peak_at_front(grid, st.sif(state["du_hat"]))
     row = {"a_over_b": st.a / st.b, "k2a": st.k2a, "g": g, "iterations": state["iterations"],
            "converged": bool(state["converged"]), "loop_s": loop, "setup_s": setup,
-           "N": st.mesh.n, "resolved": len(hset.resolved), "harmonics": c["harmonics"],
+           "N": st.n, "element": st.case["mesh"]["element"], "resolved": len(hset.resolved), "harmonics": c["harmonics"],
            "KII_beta0": float(r0), "KIII_beta90": float(r90)}
     print(f"a/b={row['a_over_b']:g} k2a={st.k2a:<5g} g={g:<6g} iterations={row['iterations']:5d} "
           f"{'ok ' if row['converged'] else 'NO '} loop {loop:6.2f} s  |K_II/K_st|(0)={r0:.4f} "
           f"|K_III/K_st|(90)={r90:.4f}  (set-up {setup:.1f} s, {row['resolved']}/{c['harmonics']} "
-          f"harmonics resolved, N={st.mesh.n})", flush=True)
+          f"harmonics resolved, N={st.n})", flush=True)
     return row
 
 
@@ -56,7 +56,7 @@ def main():
         setup = time.perf_counter() - t0
         for g in args.g:
             t1 = time.perf_counter()
-            state = friction.solve(hset, grid, st.mesh.n, g, st.case["contact"], comm, lambda m: None)
+            state = friction.solve(hset, grid, st.n, g, st.case["contact"], comm, lambda m: None)
             loop = time.perf_counter() - t1
             if comm.rank == 0:
                 rows.append(table_row(st, grid, hset, state, g, loop, setup))

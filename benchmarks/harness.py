@@ -75,13 +75,20 @@ def save_runs(path, runs):
     os.replace(path + ".tmp", path)
 
 
+def _auto_or(typ):
+    """An argument type: `auto` or a number."""
+    return lambda text: text if text == "auto" else typ(text)
+
+
 def friction_arguments(parser, g, n_front):
     """The arguments of the friction-loop benchmarks: crack shape, frequencies, friction strengths
     g = kτ q_n/τ and the contact case's mesh and harmonics (defaults: the case schema's)."""
     parser.add_argument("--aspect", type=float, default=1.0, help="b/a")
     parser.add_argument("--k2a", type=floats, default=floats("0.05,1,3,5"))
     parser.add_argument("--g", type=floats, default=floats(g), help="kτ q_n/τ values")
-    parser.add_argument("--n-front", type=int, default=n_front)
+    parser.add_argument("--element", default="sqrt_quadratic", help="mesh.element (default: the shipped cases')")
+    parser.add_argument("--n-front", type=_auto_or(int), default=n_front, help="auto: the family's")
     parser.add_argument("--harmonics", type=int, default=config.default("contact", "harmonics"))
-    parser.add_argument("--min-ppw", type=float, default=config.default("contact", "min_ppw"))
+    parser.add_argument("--min-ppw", type=_auto_or(float), default=config.default("contact", "min_ppw"),
+                        help="auto: the family's")
     parser.add_argument("--json")

@@ -14,7 +14,10 @@ load: {k2a: 1.0, tau: 1.0}        # k2a = shear wave number x a; tau = amplitude
 contact:
   friction: 0.3                   # k_tau, the Coulomb coefficient
   normal_pressure: 1.0            # q_n [Pa] pressing the faces together: g/tau = k_tau q_n / tau = 0.3
-mesh: {element: sqrt_quadratic}   # the default mesh (auto: 72 front elements, one ring)
-solver: {symmetry: quarter}
+# Friction runs keep piecewise constants for now: their error at k2a >= 2 is mostly the impedance
+# closure of the harmonics the mesh cannot resolve, and the default family's coarser mesh resolves
+# fewer of them (README, "Element families"); resolving them per harmonic is the next step.
+mesh: {element: constant, n_front: 128, band_rings: 4, front_ratio: 1.0}   # coarse: keeps the run quick
+solver: {symmetry: quarter, sif_method: tip, sif_rows: 4}
 petsc_options: ""
 output: {path: results/penny_friction.h5}

@@ -9,6 +9,8 @@ base: ../cases/penny.yaml
 vary:
   crack.b: [1.0, 0.5]
   load.k2a: {start: 0.0, stop: 6.0, step: 0.1}
+  mesh.element: [constant]         # friction: the first version's family until harmonics are resolved per harmonic (README)
+  mesh.n_front: [176]              # the coarsest a/b = 2 mesh with a 4-ring band: SIF error <= 0.6 % for k2a <= 3 (docs/performance.md)
 friction: [null, 0.02, 0.3]
 contact: {normal_pressure: 1.0}  # q_n [Pa]; with tau = 1 Pa (the base case) g = k_tau q_n / tau = k_tau
 output: ../results/seed_figs

@@ -1,6 +1,6 @@
-"""The shipped default family (mesh.element = sqrt_quadratic) through the command line under MPI:
-no contact against the independent values at two k2a, and with friction the same answer on 1, 2 and
-3 ranks, real and complex builds, quarter and full crack."""
+"""The default family (mesh.element = sqrt_quadratic) through the command line under MPI: the shipped
+no-contact cases against the independent values at two k2a, and with friction (cases/penny_friction.yaml
+switched to the family) the same answer on 1, 2 and 3 ranks, real and complex builds, quarter and full crack."""
 import h5py
 import numpy as np
 import pytest
@@ -20,7 +20,8 @@ AGREE_TOL = 1e-8
 # The full crack's loop takes another path to the same 1e-11 stop (4× the unknowns, its own Anderson
 # history): measured 3.6e-8 in K/K_st against the quarter run.
 QUARTER_FULL_TOL = 1e-7
-SMALL = ["--set", "mesh.n_front=40", "--set", "contact.harmonics=4", "--set", "load.k2a=1.5",
+SMALL = ["--set", "mesh.element=sqrt_quadratic", "--set", "mesh.band_rings=auto", "--set", "mesh.front_grading=auto",
+         "--set", "solver.sif_rows=auto", "--set", "mesh.n_front=40", "--set", "contact.harmonics=4", "--set", "load.k2a=1.5",
          "--set", "contact.tol=1e-11", "--set", "contact.report_every=1000"]
 TIMEOUT = 300
 pytestmark = pytest.mark.mpi
