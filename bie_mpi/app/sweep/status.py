@@ -28,6 +28,15 @@ def first_difference(want, got, prefix=""):
     return f"{prefix[:-1]}: recorded {got!r}, the spec asks {want!r}"
 
 
+def recorded_case(text):
+    """The resolved case a task file records; one recorded before mesh.element existed was computed with
+    piecewise constants, which is what an absent key still means (config.schema.ELEMENTS)."""
+    case = yaml.safe_load(text)
+    if isinstance(case, dict) and isinstance(case.get("mesh"), dict):
+        case["mesh"].setdefault("element", "constant")
+    return case
+
+
 def task_state(spec, base, folder, params):
     """(state, detail) of the task with varied values `params` (detail: why, for stale / unreadable)."""
     import h5py
@@ -44,7 +53,7 @@ def task_state(spec, base, folder, params):
         text = recorded.get(label(friction))
         if text is None:
             return UNREADABLE, f"{path}: no record of {label(friction)}"
-        diff = first_difference(spec_case(spec, base, params, friction), yaml.safe_load(text))
+        diff = first_difference(spec_case(spec, base, params, friction), recorded_case(text))
         if diff:
             return STALE, f"{path}: {label(friction)}: {diff}"
     return DONE, ""
