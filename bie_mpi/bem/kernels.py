@@ -138,6 +138,13 @@ def dynamic_remainder(r1, r2, k2, gamma, mu, **coeff_opts):
     return _kernel(r1, r2, mu / (4.0 * np.pi), dA, dB)
 
 
+def remainder_from(r1, r2, coefficients, mu):
+    """dynamic_remainder with (dA, dB) = coefficients(r) (e.g. a CoefficientTable, whose k2 it holds)."""
+    r1, r2 = np.asarray(r1, float), np.asarray(r2, float)
+    dA, dB = coefficients(np.hypot(r1, r2))
+    return _kernel(r1, r2, mu / (4.0 * np.pi), dA, dB)
+
+
 # Spacing of the table of (dA, dB) in k2·r: cubic interpolation errs by ≤ STEP⁴/24 · max|d⁴/dx⁴| ≈ 4e-14
 # (|d⁴/dx⁴| ≲ 1 for these entire functions of k2·r on the crack), against |A0|, |B0| ~ 1 of the static part.
 TABLE_STEP = 1e-3

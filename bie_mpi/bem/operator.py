@@ -40,6 +40,11 @@ class Columns:
 class Operator:
     """Influence blocks of one mesh at one frequency; knows physics, not PETSc."""
 
+    @property
+    def row_chunk(self):
+        """Rows per chunk of `block` (the module's ROW_CHUNK, read when used)."""
+        return ROW_CHUNK
+
     def __init__(self, mesh, k2a, nu, kernel="hybrid", near_factor=3.0, n_terms=kernels.N_TERMS, static_cache=None):
         """kernel: solver.kernel (hybrid, series, closed); n_terms: terms of the series (benchmarks vary it);
         static_cache: a dict shared by the operators of one mesh at several frequencies (the harmonics of
@@ -64,17 +69,21 @@ class Operator:
                                                                  SELF_THETA, SELF_R)
         return self._columns
 
-    def block(self, lo, hi):
-        """Complex block for row elements lo..hi−1 against all unknowns: shape (2(hi−lo), 2N).
+    @property
+    def n(self):
+        """Unknown points (one per element here; bem.weighted_operator has M per element)."""
+        return self.mesh.n
 
-        Row index 2p + α, column index 2j + β (unknowns interleaved per element).
+    def block(self, lo, hi):
+        """Complex block for unknown points lo..hi−1 against all unknowns: shape (2(hi−lo), 2n).
+
+        Row index 2p + α, column index 2j + β (unknowns interleaved per point).
         """
-        out = np.empty((hi - lo, 2, self.mesh.n, 2), dtype=complex)
-        for c0 in range(lo, hi, ROW_CHUNK):
-            c1 = min(hi, c0 + ROW_CHUNK)
-            h = self._rows(np.arange(c0, c1))
-            out[c0 - lo:c1 - lo] = h.transpose(0, 2, 1, 3)
-        return out.reshape(2 * (hi - lo), 2 * self.mesh.n)
+        out = np.empty((hi - lo, 2, self.n, 2), dtype=complex)
+        for c0 in range(lo, hi, self.row_chunk):
+            c1 = min(hi, c0 + self.row_chunk)
+            out[c0 - lo:c1 - lo] = self._rows(np.arange(c0, c1)).transpose(0, 2, 1, 3)
+        return out.reshape(2 * (hi - lo), 2 * self.n)
 
     def _sign(self, s):
         return meshmod.IMAGE_SIGNS[s] if self.mesh.quarter else np.ones(2)
@@ -94,13 +103,13 @@ class Operator:
         key = (int(rows[0]), int(rows[-1]) + 1)
         if self.static_cache is not None and key in self.static_cache:
             return self.static_cache[key]
-        f = sum(self._static(x, cols) * self._sign(s)[None, None, None, :] for s, cols in enumerate(self.columns))
+        f = sum(self._static(x, cols, s) * self._sign(s)[None, None, None, :] for s, cols in enumerate(self.columns))
         if self.static_cache is not None:
             self.static_cache[key] = f
         return f
 
-    def _static(self, x, cols):
-        """∫ F_static over the columns: (1/4π)[A0 S δ + B0 M] with (A0, B0) = kernels.static_coefficients."""
+    def _static(self, x, cols, s):
+        """∫ F_static over the columns (image s): (1/4π)[A0 S δ + B0 M] with (A0, B0) = kernels.static_coefficients."""
         S, M11, M12, M22 = singular.static_integrals(x, cols.verts)
         A0, B0 = kernels.static_coefficients(self.nu)
         f = np.empty(S.shape + (2, 2))

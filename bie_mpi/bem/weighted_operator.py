@@ -65,15 +65,22 @@ class WeightedOperator(Operator):
     """Operator of the √-weighted families; same interface as bem.operator.Operator, with `n` unknown
     points (M per element) in place of the mesh's elements."""
 
+    @property
+    def row_chunk(self):
+        return ROW_CHUNK
+
     def __init__(self, mesh, k2a, nu, basis, near_factor=None, **opts):
         """basis: a bem.basis.Basis of the mesh (or its degree); near_factor: radius of the rays' pairs
         (default NEAR_FACTOR)."""
         super().__init__(mesh, k2a, nu, near_factor=NEAR_FACTOR if near_factor is None else near_factor, **opts)
         self.basis = basis if isinstance(basis, Basis) else Basis(mesh, basis)
         self.m = self.basis.m
-        self.n = mesh.n * self.m
         self.points = self.basis.points.reshape(-1, 2)
         self._table = None
+
+    @property
+    def n(self):
+        return self.mesh.n * self.m
 
     @property
     def columns(self):
@@ -82,14 +89,6 @@ class WeightedOperator(Operator):
             self._columns = [WeightedColumns(meshmod.mirror(self.mesh.verts, s) if s else self.mesh.verts,
                                              self.mesh.aspect, self.basis, s, self.k2a > 0) for s in images]
         return self._columns
-
-    def block(self, lo, hi):
-        """Complex block for unknown points lo..hi−1 against all unknowns: shape (2(hi−lo), 2n)."""
-        out = np.empty((hi - lo, 2, self.n, 2), dtype=complex)
-        for c0 in range(lo, hi, ROW_CHUNK):
-            c1 = min(hi, c0 + ROW_CHUNK)
-            out[c0 - lo:c1 - lo] = self._rows(np.arange(c0, c1)).transpose(0, 2, 1, 3)
-        return out.reshape(2 * (hi - lo), 2 * self.n)
 
     def _rows(self, rows):
         """H for collocation points rows (P,) against every unknown: (P, n, 2, 2)."""
@@ -100,9 +99,8 @@ class WeightedOperator(Operator):
                 total += self._dynamic(x, cols, s) * self._sign(s)[None, None, None, :]
         return -total
 
-    def _static(self, x, cols, s=None):
-        """(1/w) f.p.∫ F_static w L_j over every column function for the points x: (P, n, 2, 2), real."""
-        s = self.columns.index(cols) if s is None else s
+    def _static(self, x, cols, s):
+        """(1/w) f.p.∫ F_static w L_j over the functions of image s for the points x: (P, n, 2, 2), real."""
         A0, B0 = kernels.static_coefficients(self.nu)
         f = self._by_rules(x, cols.rules["static"], cols, lambda r1, r2: kernels.static_kernel(r1, r2, 1.0, self.nu),
                            float)
@@ -155,11 +153,7 @@ class WeightedOperator(Operator):
         if self._table is None:
             r_max = 2.0 * np.sqrt(1.0 + self.mesh.aspect ** 2) + 1.0
             self._table = kernels.CoefficientTable(self.k2a, self.gamma, r_max, method=self.kernel, n_terms=self.n_terms)
-        r = np.hypot(r1, r2)
-        dA, dB = self._table(r)
-        s = 1.0 / (4.0 * np.pi * r ** 3)
-        c, d = r1 / r, r2 / r
-        return s * (dA + dB * c * c), s * (dB * c * d), s * (dA + dB * d * d)
+        return kernels.remainder_from(r1, r2, self._table, 1.0)
 
     def load(self, tau=1.0):
         """Uniform face traction τ along x1 at every collocation point: (2n,)."""

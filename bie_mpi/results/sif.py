@@ -23,6 +23,7 @@ from scipy.linalg import solve_toeplitz
 from scipy.special import ellipe, ellipk
 
 from ..bem.mesh import front_foot
+from ..bem.rays import weight
 
 
 # Below this k² = 1 − b²/a², k²/B is taken from its series: B itself cancels to O(k²), losing digits.
@@ -138,8 +139,7 @@ class FrontValues:
         _, beta, self.n = front_foot(mesh.centroids[self.elem], mesh.aspect)
         X = np.stack([np.cos(beta), mesh.aspect * np.sin(beta)], axis=-1)
         self.G = 2.0 * np.sqrt(X[:, 0] ** 2 + X[:, 1] ** 2 / mesh.aspect ** 4)
-        pts = basis.points[self.elem]
-        w = np.sqrt(np.maximum(0.0, 1.0 - pts[..., 0] ** 2 - (pts[..., 1] / mesh.aspect) ** 2))
+        w = weight(basis.points[self.elem], mesh.aspect)
         self.L = basis.values(X[:, None, :], self.elem)[:, 0] / w        # (S, M): φ(X) = Σ_j L_j Δu_j / w_j
         self.m = basis.m
         self.beta = np.mod(beta, 2 * np.pi)
