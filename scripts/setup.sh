@@ -49,6 +49,10 @@ DEBIAN_CORE=(python3-petsc4py-complex python3-petsc4py-real python3-mpi4py pytho
              python3-matplotlib python3-yaml python3-scipy python3-venv
              python3-setuptools python3-wheel)
 DEBIAN_TEST=(python3-pytest python3-mpmath python3-hypothesis)
+# numba compiles the inner loops of the element rules (bie_mpi/bem/compiled.py): measured 3-5x faster
+# assembly than NumPy's temporaries (docs/performance.md, "Assembly speed"). Debian 12's 0.56 matches its
+# numpy; the PyPI fallback (numba 0.57/0.58 support numpy 1.24) is held to the installed numpy by the constraints.
+DEBIAN_COMPILED=(python3-numba)
 # The xarray view of the output files (bie_mpi.results.xarray_view, Result.to_xarray, the file-layout tests):
 # optional for the solver, installed by the set-up. Their PyPI fallbacks (pinned to Debian 12's versions)
 # need numpy and pandas, kept at the installed versions by the constraints; a failed fallback only warns
@@ -57,8 +61,9 @@ DEBIAN_XARRAY=(python3-xarray python3-h5netcdf)
 # SLURM for tests/integration/test_slurm.py (a one-node cluster on localhost, scripts/slurm_localhost.sh); installed
 # with the rest when missing (root only); if Debian has none of them the test skips (not fatal here).
 DEBIAN_SLURM=(slurm-wlm munge libpmix-dev)
-# PyPI fallbacks (pure Python; none of them depends on numpy).
+# PyPI fallbacks (pure Python, none of them depends on numpy; numba's wheel does, and is held to it).
 declare -A PIP_FALLBACK=(
+    [python3-numba]='numba>=0.57,<0.59'
     [python3-pytest]='pytest>=7.2,<9'
     [python3-mpmath]='mpmath>=1.2,<2'
     [python3-hypothesis]='hypothesis>=6.60,<7'
@@ -67,7 +72,7 @@ declare -A PIP_FALLBACK=(
     [python3-xarray]='xarray==2023.1.0'
     [python3-h5netcdf]='h5netcdf==1.1.0'
 )
-declare -A IMPORT_NAME=([python3-pytest]=pytest [python3-mpmath]=mpmath
+declare -A IMPORT_NAME=([python3-numba]=numba [python3-pytest]=pytest [python3-mpmath]=mpmath
                         [python3-hypothesis]=hypothesis [python3-wheel]=wheel
                         [python3-xarray]=xarray [python3-h5netcdf]=h5netcdf)
 is_optional() { printf '%s\n' "${DEBIAN_XARRAY[@]}" | grep -qxF "$1"; }
@@ -135,7 +140,7 @@ else
     [ -x "$PY" ] || die "no petsc4py-capable python3 on PATH and no /usr/bin/python3"
     log "route: Debian packages with $PY"
     missing=()
-    for p in "${DEBIAN_CORE[@]}" "${DEBIAN_TEST[@]}" "${DEBIAN_XARRAY[@]}" "${DEBIAN_SLURM[@]}"; do
+    for p in "${DEBIAN_CORE[@]}" "${DEBIAN_COMPILED[@]}" "${DEBIAN_TEST[@]}" "${DEBIAN_XARRAY[@]}" "${DEBIAN_SLURM[@]}"; do
         pkg_installed "$p" || missing+=("$p")
     done
     core_ok=1; debian_imports_ok || core_ok=0
@@ -169,7 +174,7 @@ else
         debian_imports_ok || die "Debian packages installed but petsc4py/mpi4py/h5py/yaml/scipy/matplotlib still fail to import under both PETSC_DIRs"
     elif [ "$core_ok" -eq 0 ]; then
         echo "[setup] ERROR: the Debian PETSc stack is missing and we are not root. Ask an admin to run:" >&2
-        echo "  sudo apt-get update && sudo apt-get install -y ${DEBIAN_CORE[*]} ${DEBIAN_TEST[*]} ${DEBIAN_XARRAY[*]} ${DEBIAN_SLURM[*]}" >&2
+        echo "  sudo apt-get update && sudo apt-get install -y ${DEBIAN_CORE[*]} ${DEBIAN_COMPILED[*]} ${DEBIAN_TEST[*]} ${DEBIAN_XARRAY[*]} ${DEBIAN_SLURM[*]}" >&2
         exit 1
     else
         # Not root, core stack fine, only test/build helpers missing: PyPI fallbacks.
@@ -223,8 +228,8 @@ if ! (cd / && "$VPY" -c 'import setuptools, wheel, sys; sys.exit(int(setuptools.
     "${PIP[@]}" install -q -c "$CONSTRAINTS" 'setuptools>=64,<76' 'wheel>=0.38'
 fi
 
-# Test tools and the xarray view: Debian's if visible, else the PyPI fallbacks.
-for p in "${DEBIAN_TEST[@]}" "${DEBIAN_XARRAY[@]}"; do
+# numba, the test tools and the xarray view: Debian's if visible, else the PyPI fallbacks.
+for p in "${DEBIAN_COMPILED[@]}" "${DEBIAN_TEST[@]}" "${DEBIAN_XARRAY[@]}"; do
     mod=${IMPORT_NAME[$p]}
     (cd / && "$VPY" -c "import $mod" 2>/dev/null) || add_fallback "$p"
 done

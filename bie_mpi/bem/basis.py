@@ -56,6 +56,7 @@ class Basis:
         self.points = self.centre[:, None, :] + np.einsum("mk,ek,ekd->emd", local, self.spread, self.axes)
         V = self._monomials(self.points)                     # (N, M points, M monomials)
         self.coef = np.linalg.inv(V).transpose(0, 2, 1)      # L_j = Σ_m C[j, m] mono_m
+        self.quadrant = None                                 # Basis.mirrored: the quadrant's basis
 
     def _monomials(self, y, elem=None):
         """ξ^a η^b at points y (E, ..., 2) of elements elem (E,) (all elements when None): (E, ..., M)."""
@@ -79,6 +80,7 @@ class Basis:
         full.axes = (quarter.axes[None] * mirrors[:, :, None, :]).reshape(-1, 2, 2)
         full.spread = np.tile(quarter.spread, (4, 1))
         full.coef = np.tile(quarter.coef, (4, 1, 1))
+        full.quadrant = quarter
         return full
 
     def point_areas(self, edges):
@@ -86,6 +88,19 @@ class Basis:
         stands for in sums over the crack (energy); they add up to the element areas."""
         pts, wts = rays.element_rule(edges, self.centre, 6, 6, weighted=False)
         return np.einsum("eq,eqj->ej", wts, self.values(pts, np.arange(len(self.centre))))
+
+    def lines(self, x, e, elem, image=0):
+        """The frame coordinates along rays x + r ê, linear in r: ξ = ξ0 + r ξ1, η = η0 + r η1, for points
+        x (K, 2), directions ê (K, ..., 2) and elements elem (K,) of image `image`. Returns (x0 (K, 2),
+        x1 (K, ..., 2), coef (K, M, M), exps (M, 2)): with them L_j(x + rê) = Σ_m coef[j, m] ξ^a η^b is a
+        polynomial of degree ≤ 2 in r (bem.compiled.ray_sums)."""
+        mirror = np.array(meshmod.MIRRORS[image])
+        centre, ax, sp = self.centre[elem], self.axes[elem], self.spread[elem]
+        a = ax / sp[..., None]                                                  # (K, 2 frame axes, 2)
+        x0 = np.einsum("kd,kfd->kf", x * mirror - centre, a)
+        ek = (e * mirror).reshape(len(elem), -1, 2)
+        x1 = np.matmul(ek, a.transpose(0, 2, 1)).reshape(e.shape)
+        return x0, np.ascontiguousarray(x1), np.ascontiguousarray(self.coef[elem]), np.array(self.exps, dtype=np.int64)
 
     def values(self, y, elem, image=0):
         """L_j at points y (K, ..., 2) of image `image` of elements elem (K,): (K, ..., M)."""

@@ -18,6 +18,8 @@ The n = 1 terms vanish, so dA = A - A0 and dB = B - B0 are O((k2 r)^2); the odd 
 """
 import numpy as np
 
+from . import compiled
+
 # Defaults of the hybrid: series below SWITCH with N_TERMS terms, closed form above, where both are
 # accurate (see dynamic_coefficients; measured: docs/performance.md, "Kernel accuracy").
 SWITCH = 2.5
@@ -138,13 +140,6 @@ def dynamic_remainder(r1, r2, k2, gamma, mu, **coeff_opts):
     return _kernel(r1, r2, mu / (4.0 * np.pi), dA, dB)
 
 
-def remainder_from(r1, r2, coefficients, mu):
-    """dynamic_remainder with (dA, dB) = coefficients(r) (e.g. a CoefficientTable, whose k2 it holds)."""
-    r1, r2 = np.asarray(r1, float), np.asarray(r2, float)
-    dA, dB = coefficients(np.hypot(r1, r2))
-    return _kernel(r1, r2, mu / (4.0 * np.pi), dA, dB)
-
-
 # Spacing of the table of (dA, dB) in k2·r: cubic interpolation errs by ≤ STEP⁴/24 · max|d⁴/dx⁴| ≈ 4e-14
 # (|d⁴/dx⁴| ≲ 1 for these entire functions of k2·r on the crack), against |A0|, |B0| ~ 1 of the static part.
 TABLE_STEP = 1e-3
@@ -152,7 +147,7 @@ TABLE_STEP = 1e-3
 
 class CoefficientTable:
     """(dA, dB)(k2·r) by 4-point Lagrange interpolation in a table on [−STEP, k2·r_max + 2 STEP] (for the
-    element rules of regular pairs); table values from dynamic_coefficients."""
+    quadrature of the √-weighted families: bem.compiled); table values from dynamic_coefficients."""
 
     def __init__(self, k2, gamma, r_max, **coeff_opts):
         self.k2 = float(k2)
@@ -164,10 +159,6 @@ class CoefficientTable:
         self.table = np.stack([dA, dB], axis=-1)
 
     def __call__(self, r):
-        s = self.k2 * np.asarray(r, dtype=float) / TABLE_STEP
-        i = np.floor(s).astype(np.intp)
-        t = (s - i)[..., None]
-        T = self.table
-        v = (-t * (t - 1) * (t - 2) / 6 * T[i] + (t + 1) * (t - 1) * (t - 2) / 2 * T[i + 1]
-             - (t + 1) * t * (t - 2) / 2 * T[i + 2] + (t + 1) * t * (t - 1) / 6 * T[i + 3])
-        return v[..., 0], v[..., 1]
+        r = np.asarray(r, dtype=float)
+        dA, dB = compiled.table_coefficients(r.reshape(-1), self.k2, TABLE_STEP, self.table)
+        return dA.reshape(r.shape), dB.reshape(r.shape)

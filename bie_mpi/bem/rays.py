@@ -19,6 +19,8 @@ smooth in the Gauss variables.
 """
 import numpy as np
 
+from . import compiled
+
 # An edge end is on the front when |1 − ρ²| is below this (the mesh puts front vertices on it to rounding).
 ON_FRONT = 1e-9
 
@@ -162,48 +164,29 @@ def radial_moments(w0, qe, se, R, on_front=False):
     return I0 / R - w0 / R - qe / w0 * np.log(R), I1 + w0 * np.log(R), R * I2
 
 
-def ray_polynomial(values, R):
-    """(P0, P1, P2) of P(r) = P0 + P1 r + P2 r² from P at r = 0, R/2, R (values (3, ...))."""
-    v0, vh, v1 = values
-    return v0, (4.0 * vh - 3.0 * v0 - v1) / R, 2.0 * (v1 - 2.0 * vh + v0) / (R * R)
+def _tensor_sum(rays, lines, iso, aniso):
+    """Σ_{edges, t} W_t Σ_k P_k (iso_k δ + aniso_k ê ê)/(4π) as (K, M, 3) (F11, F12, F22), from the radial
+    moments iso_k, aniso_k (K, V, nt) of r^k, with L(x + rê) = Σ_k P_k r^k from `lines`
+    (bem.basis.Basis.lines; None: L = 1)."""
+    if lines is None:
+        K = rays.R.shape[0]
+        lines = (np.zeros((K, 2)), np.zeros(rays.e.shape), np.ones((K, 1, 1)), np.zeros((1, 2), dtype=np.int64))
+    return compiled.ray_sums(rays.Wt, np.ascontiguousarray(rays.e), np.stack(iso), np.stack(aniso), *lines)
 
 
-def _along(rays, density):
-    """(P0, P1, P2) (K, V, nt, M) of the element's functions along each ray, L(x + rê) = P0 + P1 r + P2 r²,
-    from density(r) at r = 0, R/2, R (None: L = 1)."""
-    if density is None:
-        one = np.ones(rays.R.shape + (1,))
-        return one, 0.0 * one, 0.0 * one
-    return ray_polynomial([density(c * rays.R) for c in (0.0, 0.5, 1.0)], rays.R[..., None])
-
-
-def _tensor_sum(rays, P, iso, aniso):
-    """Σ_{edges, t} W_t Σ_k P_k (iso_k δ + aniso_k ê ê) as (K, M, 3) (F11, F12, F22), from the radial
-    moments iso_k, aniso_k (K, V, nt) of the powers r^k of the density along each ray."""
-    e = rays.e
-    s_iso = sum(Pk * (rays.Wt * m)[..., None] for Pk, m in zip(P, iso))                 # (K, V, nt, M)
-    s_aniso = sum(Pk * (rays.Wt * m)[..., None] for Pk, m in zip(P, aniso))
-    ee = np.stack([e[..., 0] ** 2, e[..., 0] * e[..., 1], e[..., 1] ** 2], axis=-1)
-    out = np.einsum("kvtm,kvtc->kmc", s_aniso, ee)
-    diag = np.sum(s_iso, axis=(1, 2))
-    out[..., 0] += diag
-    out[..., 2] += diag
-    return out / (4 * np.pi)
-
-
-def static_finite_part(rays, aspect, A0, B0, density=None):
+def static_finite_part(rays, aspect, A0, B0, lines=None):
     """f.p.∫_e F_static w L dA per pair (K, M, 3), F_static = (A0 δ + B0 ê ê)/(4π r³) (μ = 1), for the M
-    functions L of the pair's element, quadratic at most: density(r) gives L at x + r ê for r (K, V, nt)
-    as (K, V, nt, M) (None: L = 1). Radial integrals in closed form (radial_moments), Gauss in t."""
+    functions L of the pair's element, quadratic at most, given along the rays by `lines`
+    (bem.basis.Basis.lines; None: L = 1). Radial integrals in closed form (radial_moments), Gauss in t."""
     x, e = rays.x[:, None, None, :], rays.e
     w0 = weight(rays.x, aspect)[:, None, None]
     qe = x[..., 0] * e[..., 0] + x[..., 1] * e[..., 1] / aspect ** 2
     se = e[..., 0] ** 2 + (e[..., 1] / aspect) ** 2
     J = radial_moments(w0, qe, se, rays.R, rays.on_front)
-    return _tensor_sum(rays, _along(rays, density), [A0 * Jk for Jk in J], [B0 * Jk for Jk in J])
+    return _tensor_sum(rays, lines, [A0 * Jk for Jk in J], [B0 * Jk for Jk in J])
 
 
-def dynamic_integral(rays, aspect, coefficients, density=None):
+def dynamic_integral(rays, aspect, coefficients, lines=None):
     """∫_e ΔF w L dA per pair (K, M, 3), ΔF = (dA δ + dB ê ê)/(4π r³), (dA, dB) = coefficients(r), with L
     as in static_finite_part: the radial moments ∫_0^R (dA, dB) w r^(k−2) dr, k = 0, 1, 2, by Gauss."""
     r = rays.R[..., None] * rays.u
@@ -211,7 +194,7 @@ def dynamic_integral(rays, aspect, coefficients, density=None):
     base = weight(rays.y, aspect) * rays.wu / (r * r) * rays.R[..., None]
     iso = [np.sum(dA * base * r ** k, axis=-1) for k in range(3)]
     aniso = [np.sum(dB * base * r ** k, axis=-1) for k in range(3)]
-    return _tensor_sum(rays, _along(rays, density), iso, aniso)
+    return _tensor_sum(rays, lines, iso, aniso)
 
 
 def element_rule(edges, centre, nt, nu, weighted=True):

@@ -15,12 +15,12 @@ Quadrature, by distance d from x_p to the element's centroid in element diameter
   d < MID_FACTOR: the fine element rule of the static part; beyond: the coarse rules;
 element rules are polar about the centroid (w·L_j in their weights), their weights corrected to
 integrate the monomials up to a degree as the REFERENCE_RULE does (_fit_moments); the dynamic
-remainder's coefficients come from a table (kernels.CoefficientTable). Measured accuracy of these
+remainder's coefficients come from a table (kernels.CoefficientTable); the inner loops are compiled (bem.compiled). Measured accuracy of these
 choices: docs/performance.md, "Element families".
 """
 import numpy as np
 
-from . import kernels, mesh as meshmod, rays, singular
+from . import compiled, kernels, mesh as meshmod, rays, singular
 from .basis import Basis
 from .operator import Operator
 
@@ -39,26 +39,54 @@ ROW_CHUNK = 64
 
 class WeightedColumns:
     """One image of the column elements: geometry, element rules with w·L_j in their weights, and the
-    scale 1/w at each collocation point (the unknowns are Δu there)."""
+    scale 1/w at each collocation point (the unknowns are Δu there). Image s > 0 takes the rules of
+    image 0 mirrored (`of_image`): w and the mirrored basis L_j(M_s y) are even under M_s, so the
+    mirrored nodes with the same weights are a rule of the image element, as accurate."""
 
-    def __init__(self, verts, aspect, basis, image, dynamic):
+    def __init__(self, verts, aspect, basis, dynamic):
         self.edges = rays.Edges(verts, aspect)
         self.centroids = singular.polygon_area_centroid(verts)[1]
         self.diam = 2.0 * np.linalg.norm(verts - self.centroids[:, None, :], axis=2).max(axis=1)
         self.scale = 1.0 / rays.weight(basis.points, aspect)            # (E, M), the same in every image
         elems = np.arange(len(verts))
         ref = _compress(*rays.element_rule(self.edges, self.centroids, *REFERENCE_RULE))
-        ref_w = ref[1][..., None] * basis.values(ref[0], elems, image)
+        ref_w = ref[1][..., None] * basis.values(ref[0], elems)
 
         def rule(spec):
             if spec is None:
                 return None
             nt, nu, degree = spec
             pts, wts = _compress(*rays.element_rule(self.edges, self.centroids, nt, nu))
-            wts = wts[..., None] * basis.values(pts, elems, image)
+            wts = wts[..., None] * basis.values(pts, elems)
             return pts, _fit_moments(pts, wts, ref[0], ref_w, self.centroids, self.diam, degree)
         self.rules = {"static": [rule(s) for s in STATIC_RULES],
                       "dynamic": [rule(s) for s in DYNAMIC_RULES] if dynamic else []}
+
+    def of_image(self, s, verts):
+        """The columns of image s (verts: its mirrored polygons), with this image-0 set's rules mirrored."""
+        image = WeightedColumns.__new__(WeightedColumns)
+        image.edges = rays.Edges(verts, self.edges.aspect)
+        image.centroids = singular.polygon_area_centroid(verts)[1]
+        image.diam, image.scale = self.diam, self.scale
+        m = np.array(meshmod.MIRRORS[s])
+        image.rules = {kind: [None if r is None else (np.ascontiguousarray(r[0] * m), r[1]) for r in rules]
+                       for kind, rules in self.rules.items()}
+        return image
+
+    @staticmethod
+    def whole(quadrant, verts):
+        """The columns of the whole crack (bem.mesh.full_from_quarter, image-major verts) from the quadrant's
+        columns and their mirrored images: the same rules as the quarter fold uses."""
+        nq = len(quadrant.diam)
+        parts = [quadrant] + [quadrant.of_image(s, verts[s * nq:(s + 1) * nq]) for s in range(1, 4)]
+        full = WeightedColumns.__new__(WeightedColumns)
+        full.edges = rays.Edges(verts, quadrant.edges.aspect)
+        full.centroids = np.concatenate([c.centroids for c in parts])
+        full.diam, full.scale = np.tile(quadrant.diam, 4), np.tile(quadrant.scale, (4, 1))
+        full.rules = {kind: [None if r is None else tuple(np.concatenate([c.rules[kind][i][k] for c in parts])
+                                                          for k in range(2))
+                             for i, r in enumerate(rules)] for kind, rules in quadrant.rules.items()}
+        return full
 
 
 class WeightedOperator(Operator):
@@ -76,7 +104,7 @@ class WeightedOperator(Operator):
         self.basis = basis if isinstance(basis, Basis) else Basis(mesh, basis)
         self.m = self.basis.m
         self.points = self.basis.points.reshape(-1, 2)
-        self._table = None
+        self._coefficient_table = None
 
     @property
     def n(self):
@@ -85,9 +113,15 @@ class WeightedOperator(Operator):
     @property
     def columns(self):
         if self._columns is None:
-            images = range(4) if self.mesh.quarter else range(1)
-            self._columns = [WeightedColumns(meshmod.mirror(self.mesh.verts, s) if s else self.mesh.verts,
-                                             self.mesh.aspect, self.basis, s, self.k2a > 0) for s in images]
+            verts, dynamic = self.mesh.verts, self.k2a > 0
+            if self.mesh.quarter:
+                own = WeightedColumns(verts, self.mesh.aspect, self.basis, dynamic)
+                self._columns = [own] + [own.of_image(s, meshmod.mirror(verts, s)) for s in range(1, 4)]
+            elif self.basis.quadrant is not None:         # the mirrored quadrant basis (Basis.mirrored)
+                quadrant = WeightedColumns(verts[:len(verts) // 4], self.mesh.aspect, self.basis.quadrant, dynamic)
+                self._columns = [WeightedColumns.whole(quadrant, verts)]
+            else:
+                self._columns = [WeightedColumns(verts, self.mesh.aspect, self.basis, dynamic)]
         return self._columns
 
     def _rows(self, rows):
@@ -102,38 +136,37 @@ class WeightedOperator(Operator):
     def _static(self, x, cols, s):
         """(1/w) f.p.∫ F_static w L_j over the functions of image s for the points x: (P, n, 2, 2), real."""
         A0, B0 = kernels.static_coefficients(self.nu)
-        f = self._by_rules(x, cols.rules["static"], cols, lambda r1, r2: kernels.static_kernel(r1, r2, 1.0, self.nu),
-                           float)
+        f = self._by_rules(x, cols.rules["static"], cols,
+                           lambda *a: compiled.static_rule_sums(*a[:5], A0, B0, a[5]), float)
         p, e = self._near(x, cols, self.near_factor)
         if len(p):
             ray = rays.Rays(cols.edges, x[p], e, NEAR_T, 1)
-            density = None if self.m == 1 else (
-                lambda r: self.basis.values(ray.x[:, None, None, :] + r[..., None] * ray.e, e, s))
-            f[p, e] = rays.static_finite_part(ray, self.mesh.aspect, A0, B0, density)
+            lines = None if self.m == 1 else self.basis.lines(ray.x, ray.e, e, s)
+            f[p, e] = rays.static_finite_part(ray, self.mesh.aspect, A0, B0, lines)
         return self._finish(f, cols)
 
     def _dynamic(self, x, cols, s):
         """(1/w) ∫ ΔF w L_j over every column function for the points x: (P, n, 2, 2), complex."""
-        f = self._by_rules(x, cols.rules["dynamic"], cols, self._remainder3, complex)
+        table = self._table()
+        f = self._by_rules(x, cols.rules["dynamic"], cols,
+                           lambda *a: compiled.dynamic_rule_sums(*a[:5], table.k2, kernels.TABLE_STEP, table.table, a[5]),
+                           complex)
         p, e = self._near(x, cols, DYNAMIC_NEAR)
         if len(p):
             ray = rays.Rays(cols.edges, x[p], e, DYNAMIC_T, DYNAMIC_U)
-            density = None if self.m == 1 else (
-                lambda r: self.basis.values(ray.x[:, None, None, :] + r[..., None] * ray.e, e, s))
-            f[p, e] = rays.dynamic_integral(ray, self.mesh.aspect, self._coefficients, density)
+            lines = None if self.m == 1 else self.basis.lines(ray.x, ray.e, e, s)
+            f[p, e] = rays.dynamic_integral(ray, self.mesh.aspect, self._table(), lines)
         return self._finish(f, cols)
 
-    def _by_rules(self, x, rules, cols, kernel, dtype):
-        """The coarse element rule for every pair, the fine one within MID_FACTOR diameters: (P, E, M, 3)."""
+    def _by_rules(self, x, rules, cols, sums, dtype):
+        """The coarse element rule for every pair, the fine one within MID_FACTOR diameters: (P, E, M, 3);
+        sums(x, pair_p, pair_e, pts, wts, out) is a loop of bem.compiled."""
         fine, coarse = rules
-        f = _sum_rule(x, *coarse, kernel, dtype)
-        if fine is None:
-            return f
-        p, e = self._near(x, cols, MID_FACTOR)
-        pts, wts = fine[0][e], fine[1][e]
-        r = pts - x[p][:, None, :]
-        for c, comp in enumerate(kernel(r[..., 0], r[..., 1])):
-            f[p, e, :, c] = np.matmul(comp[:, None, :], wts)[:, 0]
+        f = np.empty((len(x), coarse[0].shape[0], coarse[1].shape[2], 3), dtype=dtype)
+        p, e = np.indices(f.shape[:2]).reshape(2, -1)
+        sums(x, p, e, *coarse, f)
+        if fine is not None:
+            sums(x, *self._near(x, cols, MID_FACTOR), *fine, f)
         return f
 
     def _finish(self, f, cols):
@@ -145,15 +178,13 @@ class WeightedOperator(Operator):
         dist = np.linalg.norm(cols.centroids[None, :, :] - x[:, None, :], axis=2)
         return np.nonzero(dist < max(factor, 0.5) * cols.diam[None, :])
 
-    def _coefficients(self, r):
-        return kernels.dynamic_coefficients(self.k2a * r, self.gamma, method=self.kernel, n_terms=self.n_terms)
-
-    def _remainder3(self, r1, r2):
-        """ΔF (F11, F12, F22) at separations r from the table of (dA, dB) (kernels.CoefficientTable)."""
-        if self._table is None:
+    def _table(self):
+        """The table of (dA, dB) for the element rules and the rays (kernels.CoefficientTable), built on first use."""
+        if self._coefficient_table is None:
             r_max = 2.0 * np.sqrt(1.0 + self.mesh.aspect ** 2) + 1.0
-            self._table = kernels.CoefficientTable(self.k2a, self.gamma, r_max, method=self.kernel, n_terms=self.n_terms)
-        return kernels.remainder_from(r1, r2, self._table, 1.0)
+            self._coefficient_table = kernels.CoefficientTable(self.k2a, self.gamma, r_max, method=self.kernel,
+                                                               n_terms=self.n_terms)
+        return self._coefficient_table
 
     def load(self, tau=1.0):
         """Uniform face traction τ along x1 at every collocation point: (2n,)."""
@@ -186,15 +217,6 @@ def _compress(pts, wts):
     keep = int((wts != 0).sum(axis=1).max())
     take = order[:, :keep]
     return np.take_along_axis(pts, take[..., None], axis=1), np.take_along_axis(wts, take, axis=1)
-
-
-def _sum_rule(x, pts, wts, kernel, dtype):
-    """Σ_q kernel(y_q − x) W_q,j for every point, element and function: (P, E, M, 3) (batched matmul)."""
-    r = pts[None, :, :, :] - x[:, None, None, :]
-    f = np.empty((len(x), pts.shape[0], wts.shape[2], 3), dtype=dtype)
-    for c, comp in enumerate(kernel(r[..., 0], r[..., 1])):
-        f[..., c] = np.matmul(comp.transpose(1, 0, 2), wts).transpose(1, 0, 2)
-    return f
 
 
 def _tensor22(f):

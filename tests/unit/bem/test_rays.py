@@ -6,6 +6,7 @@ from mpmath import mp, mpf, quad, sqrt, log
 
 from bie_mpi.bem import mesh as meshmod, rays
 from bie_mpi.bem.basis import Basis
+from bie_mpi.bem.weighted_operator import NEAR_T
 from bie_mpi.bem.singular import fan_rule
 
 # The closed forms cancel O(R) terms down to O(R²) (J0) near short rays: a few digits of the 16.
@@ -71,7 +72,7 @@ def test_element_rule_integrates_w():
 
 
 def test_clustered_boundary_nodes_match_a_dense_rule():
-    """f.p.∫_e F_static w L dA with 24 sinh-clustered nodes per edge against 1500 plain Gauss nodes per edge
+    """f.p.∫_e F_static w L dA with NEAR_T sinh-clustered nodes per edge against 1500 plain Gauss nodes per edge
     (the same closed-form radial integrals, tested above): a collocation point of a curved front element
     (the hypersingular case) and a neighbour's centroid; quadratic L (bem.basis)."""
     aspect, A0, B0 = 0.5, 2.0 / 3.0, 1.0
@@ -81,10 +82,9 @@ def test_clustered_boundary_nodes_match_a_dense_rule():
     e = int(np.nonzero(q.ring == 0)[0][-2])
     for x in (basis.points[e, 3], q.centroids[e - 1]):
         out = []
-        for nt, cluster in ((24, True), (1500, False)):
+        for nt, cluster in ((NEAR_T, True), (1500, False)):
             ray = rays.Rays(edges, x[None], np.array([e]), nt, 1, cluster=cluster)
-            density = lambda r: basis.values(ray.x[:, None, None, :] + r[..., None] * ray.e, np.array([e]))
-            out.append(rays.static_finite_part(ray, aspect, A0, B0, density)[0])
+            out.append(rays.static_finite_part(ray, aspect, A0, B0, basis.lines(ray.x, ray.e, np.array([e])))[0])
         assert np.abs(out[0] - out[1]).max() <= ELEMENT_TOL * np.abs(out[1]).max()
 
 
