@@ -62,10 +62,11 @@ class HarmonicSet:
     H_k → i k·k2a/2 (ImpedanceSystem), exact for wavelengths much shorter than the crack, on rank 0.
     """
 
-    def __init__(self, comm, operator_for, n_el, orders, shifts, min_ppw, log=None, free=False):
+    def __init__(self, comm, operator_for, n_el, orders, shifts, min_ppw, log=None, free=False, reuse=None):
         """operator_for(k) → Operator at frequency k·ω (physics side; built lazily per owned harmonic);
         shifts[j] = γ λ_k added to the diagonal of harmonic j; free: also factorise H_1 itself
-        (the no-contact problem) from the same assembled block."""
+        (the no-contact problem) from the same assembled block; reuse: another HarmonicSet of the same
+        operators whose assembled rows serve the orders both hold (factorised anew with these shifts)."""
         self.comm, self.orders, self.n_el = comm, [int(k) for k in orders], n_el
         ops = {j: operator_for(k) for j, k in enumerate(self.orders)}
         self.resolved = [j for j in ops if ops[j].points_per_wavelength() >= min_ppw]
@@ -82,12 +83,14 @@ class HarmonicSet:
         self.per_harmonic = {}  # order → {"assembly", "lu", "unknowns"} on this group (benchmarks/machine.py, benchmarks/savings.py)
         self.condition = {}
         last = None  # (k2a, system): only k2a = 0 repeats an operator, and its harmonics share the rows
+        assembled = {} if reuse is None else {reuse.orders[j]: s for j, s in reuse.systems.items()}
         for j in self.mine:
             op = ops[j]
             t0 = time.perf_counter()
             with event("BIE_Assembly"):
+                rows_from = assembled.get(self.orders[j], last[1] if last and last[0] == op.k2a else None)
                 sys_ = DenseSystem(self.group, n_el, 2, op.block, real_problem=(op.k2a == 0),
-                                   shift=complex(shifts[j]), rows_from=last[1] if last and last[0] == op.k2a else None)
+                                   shift=complex(shifts[j]), rows_from=rows_from)
             last = (op.k2a, sys_)
             t1 = time.perf_counter()
             with event("BIE_Factor"):
