@@ -119,6 +119,8 @@ CONTACT = {
                 "auto or elements per wavelength below which a harmonic takes the impedance closure, 0..100"),
     "anderson": (5, int, lambda v: 0 <= v <= 50, "Anderson mixing memory (0 = plain iteration), 0..50"),
     "report_every": (50, int, lambda v: v >= 1, "print the residual every n-th iteration (and the last), >= 1"),
+    "error_estimate": ("none", str, lambda v: v in ("none", "refine"),
+                       "none, or refine (the error of max|K|/K_st from K/2 harmonics and n_front x 4/3: app.estimate)"),
 }
 
 

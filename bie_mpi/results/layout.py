@@ -64,6 +64,8 @@ DATASETS = {
     "k2a": Entry(("k2a",), "1", "load frequency k2·a (shear wave number × semi-axis a)"),
     "KII_over_static_beta0": Entry(("k2a",), "1", "max over the period |K_II| / |K_II,static| at β = 0"),
     "KIII_over_static_beta90": Entry(("k2a",), "1", "max over the period |K_III| / |K_III,static| at β = 90°"),
+    "KII_over_static_beta0_error": Entry(("k2a",), "1", "estimated error of KII_over_static_beta0 (contact.error_estimate: refine; NaN: none)"),
+    "KIII_over_static_beta90_error": Entry(("k2a",), "1", "estimated error of KIII_over_static_beta90 (contact.error_estimate: refine; NaN: none)"),
     "task": Entry(("k2a",), "1", "sweep task number of the point"),
     "converged": Entry(("k2a",), "1", "the projection loop converged (always true without contact)"),
 }

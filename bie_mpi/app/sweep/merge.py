@@ -85,8 +85,10 @@ def merge(spec, base, folder, out, overwrite=False):
                 path = f"curves/a_over_b={case['crack']['a'] / case['crack']['b']:g}/" + "".join(
                     f"{k}={params[k]}/" for k in levels) + name
                 curve = curves.setdefault(path, {"case": case, "rows": []})
+                errors = tuple(float(a.get(f"{n}_error", np.nan)) for n in ("KII_max_over_static_beta0",
+                                                                             "KIII_max_over_static_beta90"))
                 curve["rows"].append((case["load"]["k2a"], a["KII_max_over_static_beta0"],
-                                      a["KIII_max_over_static_beta90"], task_id, bool(a["converged"])))
+                                      a["KIII_max_over_static_beta90"], task_id, bool(a["converged"])) + errors)
     groups = {path: _curve_group(c, base_case) for path, c in sorted(curves.items())}
     settings = _flat(base_case) if base_case else {}
     for key in list(spec["vary"]) + ["contact.friction"]:
@@ -102,7 +104,11 @@ def _curve_group(curve, base_case):
     case = curve["case"]
     base, mine = _flat(base_case), _flat(case)
     differs = {k: mine.get(k) for k in sorted(set(base) | set(mine)) if k != "load.k2a" and base.get(k) != mine.get(k)}
-    return ({"k2a": arr[:, 0], "KII_over_static_beta0": arr[:, 1], "KIII_over_static_beta90": arr[:, 2],
-             "task": np.array([r[3] for r in rows]), "converged": np.array([r[4] for r in rows])},
+    data = {"k2a": arr[:, 0], "KII_over_static_beta0": arr[:, 1], "KIII_over_static_beta90": arr[:, 2],
+            "task": np.array([r[3] for r in rows]), "converged": np.array([r[4] for r in rows])}
+    errors = np.array([r[5:7] for r in rows], dtype=float)
+    if np.isfinite(errors).any():           # estimated (contact.error_estimate: refine): NaN where not
+        data.update(KII_over_static_beta0_error=errors[:, 0], KIII_over_static_beta90_error=errors[:, 1])
+    return (data,
             {"b_over_a": case["crack"]["b"] / case["crack"]["a"], "case": config.dump(case),
              "differs": yaml.safe_dump(differs, sort_keys=True)})

@@ -1,4 +1,5 @@
-"""bie_mpi.app.sweep.status: a task file recorded before mesh.element existed reads as piecewise constants."""
+"""bie_mpi.app.sweep.status: task files recorded before mesh.element (contact.error_estimate) existed read as
+piecewise constants (no error estimate), what the absent keys mean."""
 import yaml
 
 from bie_mpi.app.sweep.status import first_difference, recorded_case
@@ -12,3 +13,11 @@ def test_record_without_element_is_the_constant_family():
     assert first_difference(now, recorded_case(yaml.safe_dump(old))) is None           # read as recorded: same
     weighted = build_case(1.0, 1.0, 0.3, mesh={"element": "sqrt_quadratic"})
     assert "mesh.element: recorded 'constant'" in first_difference(weighted, recorded_case(yaml.safe_dump(old)))
+
+
+def test_record_without_error_estimate_estimated_none():
+    now = build_case(1.0, 1.0, 0.3, mesh={"element": "constant", "n_front": 176})
+    old = {**now, "contact": {k: v for k, v in now["contact"].items() if k != "error_estimate"}}
+    assert first_difference(now, recorded_case(yaml.safe_dump(old))) is None
+    refine = build_case(1.0, 1.0, 0.3, mesh={"element": "constant", "n_front": 176}, contact={"error_estimate": "refine"})
+    assert "contact.error_estimate" in first_difference(refine, recorded_case(yaml.safe_dump(old)))

@@ -1,0 +1,58 @@
+"""bie_mpi.app.estimate: the error of a friction result from refining each knob is what it says it is.
+
+The estimate's two refined results (K/2 harmonics on the reused rows, n_front × 4/3) are compared with
+independent runs at those settings, and the written errors with the formulas of app.estimate."""
+import math
+import os
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+import bie_mpi
+from bie_mpi.app import estimate
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+FRICTION = os.path.join(ROOT, "cases", "penny_friction.yaml")
+SMALL = {"mesh.element": "sqrt_quadratic", "mesh.n_front": 24, "mesh.band_rings": 1, "mesh.front_ratio": 1.0,
+         "solver.sif_rows": 0, "load.k2a": 1.0, "contact.harmonics": 4}
+# Reused rows against a fresh assembly of the same rows, the same LU and loop: measured 0 (bitwise).
+SAME_TOL = 1e-12
+
+
+def _run(**extra):
+    return bie_mpi.solve(FRICTION, overrides={**SMALL, **extra}, comm=MPI.COMM_SELF)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    refined_n = int(math.ceil(SMALL["mesh.n_front"] * estimate.MESH_FACTOR))
+    return (_run(**{"contact.error_estimate": "refine"}), _run(**{"contact.harmonics": SMALL["contact.harmonics"] // 2}),
+            _run(**{"mesh.n_front": refined_n}))
+
+
+def test_refined_results_equal_independent_runs(runs):
+    est, half, fine = runs
+    a = est.groups["sif"][1]
+    for i, name in enumerate(estimate.NAMES):
+        assert abs(a[f"{name}_half_harmonics"] - half.peak_ratios[i]) < SAME_TOL
+        assert abs(a[f"{name}_refined_mesh"] - fine.peak_ratios[i]) < SAME_TOL
+    assert a["error_loops_converged"]
+
+
+def test_errors_follow_the_formulas(runs):
+    est = runs[0]
+    a = est.groups["sif"][1]
+    for i, name in enumerate(estimate.NAMES):
+        r = est.peak_ratios[i]
+        e_k = abs(r - a[f"{name}_half_harmonics"]) / (2 ** estimate.HARMONIC_RATE - 1)
+        e_h = abs(r - a[f"{name}_refined_mesh"])
+        assert np.isclose(a[f"{name}_error_harmonics"], e_k, rtol=1e-12, atol=0)
+        assert np.isclose(a[f"{name}_error_mesh_closure"], e_h, rtol=1e-12, atol=0)
+        assert np.isclose(a[f"{name}_error"], e_k + e_h, rtol=1e-12, atol=0)
+        assert a[f"{name}_error"] > 0
+
+
+def test_no_estimate_by_default(runs):
+    plain = runs[1]
+    assert not any(k.endswith("_error") for k in plain.groups["sif"][1])
