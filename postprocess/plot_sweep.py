@@ -20,6 +20,8 @@ import argparse
 import sys
 from dataclasses import dataclass
 
+import numpy as np
+
 from figure_files import default_prefix, number, parse_formats, pyplot, report, save, write_csv
 from h5input import InputError, fail
 from sweep_curves import load, parse_list, parse_where, select
@@ -83,7 +85,11 @@ def draw_panel(ax, panel):
     notes, marked = [], False
     for i, (c, label) in enumerate(panel.entries):
         x, y = c.data["k2a"], c.data[key]
-        ax.plot(x, y, label=label, linewidth=1.4, **line_style(i, len(x)))
+        line, = ax.plot(x, y, label=label, linewidth=1.4, **line_style(i, len(x)))
+        err = c.data.get(f"{key}_error")
+        if err is not None and np.isfinite(err).any():     # contact.error_estimate: refine (NaN: none)
+            ax.errorbar(x, y, yerr=np.where(np.isfinite(err), err, 0.0), fmt="none", ecolor=line.get_color(),
+                        elinewidth=0.8, capsize=2)
         bad = ~c.converged
         if bad.any():
             ax.plot(x[bad], y[bad], linestyle="none", marker="o", markersize=7, markerfacecolor="none",

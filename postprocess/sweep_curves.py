@@ -11,6 +11,8 @@ import numpy as np
 from h5input import InputError, open_h5
 
 CURVE_DATA = ("k2a", "KII_over_static_beta0", "KIII_over_static_beta90")
+# Estimated errors of the two ratios (contact.error_estimate: refine), read when the curve has them.
+CURVE_ERRORS = ("KII_over_static_beta0_error", "KIII_over_static_beta90_error")
 # a/b in a group name is written with %g (6 significant digits): values match to this, relative.
 AB_TOL = 1e-5
 # Friction values match to this, relative.
@@ -51,10 +53,10 @@ def _curve(path, where, name, g, aspect, levels):
     missing = [k for k in CURVE_DATA if k not in g]
     if missing:
         raise InputError(f"{path}: {where} has no {missing[0]}")
-    d = {k: np.asarray(g[k][()], dtype=float) for k in CURVE_DATA}
+    d = {k: np.asarray(g[k][()], dtype=float) for k in CURVE_DATA + CURVE_ERRORS if k in g}
     n = d["k2a"].shape
     if any(v.shape != n or v.ndim != 1 for v in d.values()):
-        raise InputError(f"{path}: {where}: {', '.join(CURVE_DATA)} are not 1-D arrays of one length")
+        raise InputError(f"{path}: {where}: {', '.join(d)} are not 1-D arrays of one length")
     conv = np.asarray(g["converged"][()], dtype=bool) if "converged" in g else np.ones(n, bool)
     task = np.asarray(g["task"][()]) if "task" in g else None
     order = np.argsort(d["k2a"], kind="stable")

@@ -7,7 +7,7 @@ For R = max over the period |K|/K_st at β = 0 (K_II) and β = 90° (K_III):
       the backward difference's dynamic error falls about 4× per doubling of K (docs/performance.md,
       "Slip rate"; penny k2a = 1 and 3, g = 0.3, n_front 72: K = 8 → 16 moved R by 0.7–1.6 %,
       16 → 32 by ≤ 0.1 %), so HARMONIC_RATE = 2;
-  mesh and closure: the same loop on a mesh with n_front × MESH_FACTOR (its own harmonics assembled
+  mesh and closure: the same loop on a mesh with n_front × MESH_FACTOR (rounded up to a multiple of 4; its own harmonics assembled
       by the same min_ppw, so more of them): e_h = |R(n_front·4/3) − R(n_front)|. The two knobs are one
       here because the closure threshold is a number of elements per wavelength: a finer mesh
       assembles harmonics the coarse one closes, and closing a harmonic moves R by up to several %
@@ -47,10 +47,15 @@ def _loops(st, grid, hset, strengths, comm):
     return out
 
 
+def refined_n_front(n_front, factor=MESH_FACTOR):
+    """n_front × factor, rounded up to the multiple of 4 a quarter mesh needs (config.schema)."""
+    return 4 * int(math.ceil(n_front * factor / 4 - 1e-9))
+
+
 def refined_case(case):
     """The case with n_front × MESH_FACTOR (the resolved one: auto already replaced)."""
     fine = copy.deepcopy(case)
-    fine["mesh"]["n_front"] = int(math.ceil(case["mesh"]["n_front"] * MESH_FACTOR))
+    fine["mesh"]["n_front"] = refined_n_front(case["mesh"]["n_front"])
     return fine
 
 

@@ -2,7 +2,6 @@
 
 The estimate's two refined results (K/2 harmonics on the reused rows, n_front × 4/3) are compared with
 independent runs at those settings, and the written errors with the formulas of app.estimate."""
-import math
 import os
 
 import numpy as np
@@ -26,7 +25,7 @@ def _run(**extra):
 
 @pytest.fixture(scope="module")
 def runs():
-    refined_n = int(math.ceil(SMALL["mesh.n_front"] * estimate.MESH_FACTOR))
+    refined_n = estimate.refined_n_front(SMALL["mesh.n_front"])
     return (_run(**{"contact.error_estimate": "refine"}), _run(**{"contact.harmonics": SMALL["contact.harmonics"] // 2}),
             _run(**{"mesh.n_front": refined_n}))
 
@@ -56,3 +55,8 @@ def test_errors_follow_the_formulas(runs):
 def test_no_estimate_by_default(runs):
     plain = runs[1]
     assert not any(k.endswith("_error") for k in plain.groups["sif"][1])
+
+
+def test_refined_n_front_is_a_multiple_of_4():
+    assert [estimate.refined_n_front(n) for n in (24, 72, 176, 256)] == [32, 96, 236, 344]
+    assert estimate.refined_n_front(176, estimate.MESH_FACTOR ** 2) == 316

@@ -1,0 +1,74 @@
+"""Is the estimated error of a friction result (contact.error_estimate: refine) an error bar? Each
+point against a run refined in every knob: n_front × (4/3)², twice the harmonics.
+
+    mpirun -n 2 .venv/bin/python benchmarks/error_check.py [--aspect 1,0.5] [--g 0.02,0.3] [--k2a 1,3,5] \
+        [--set mesh.element=constant --set mesh.n_front=176] [--json benchmarks/results/error_check.json]
+
+The base is the seed sweep's setting (jobs/seed_figs.yaml: cases/penny.yaml with mesh.element and
+mesh.n_front as varied there, q_n = 1, τ = 1). Per point and result R = max|K|/K_st at β = 0 and 90°:
+the run's R and estimated error e, the refined run's R_ref, and whether |R_ref − R| ≤ e. Runs are
+appended to the JSON as they finish; a rerun skips those already there.
+"""
+import argparse
+import os
+import time
+
+import bie_mpi
+from mpi4py import MPI
+
+import harness
+from bie_mpi.app import estimate
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BASE = os.path.join(ROOT, "cases", "penny.yaml")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--aspect", type=harness.floats, default=harness.floats("1,0.5"), help="b/a values")
+    p.add_argument("--g", type=harness.floats, default=harness.floats("0.02,0.3"), help="kτ (q_n = τ = 1)")
+    p.add_argument("--k2a", type=harness.floats, default=harness.floats("1,3,5"))
+    p.add_argument("--set", action="append", default=["mesh.element=constant", "mesh.n_front=176"])
+    p.add_argument("--json", default=os.path.join(ROOT, "benchmarks", "results", "error_check.json"))
+    args = p.parse_args()
+    comm = MPI.COMM_WORLD
+    base = dict(kv.split("=", 1) for kv in args.set)
+    base = {k: (int(v) if v.isdigit() else v) for k, v in base.items()}
+    runs = harness.load_runs(args.json, comm)
+    done = {(r["b"], r["g"], r["k2a"]) for r in runs}
+    for b in args.aspect:
+        for g in args.g:
+            for k2a in args.k2a:
+                if (b, g, k2a) in done:
+                    continue
+                point = {**base, "crack.b": b, "load.k2a": k2a, "contact": {"friction": g, "normal_pressure": 1.0}}
+                t0 = time.perf_counter()
+                run = bie_mpi.solve(BASE, overrides={**point, "contact.error_estimate": "refine"}, comm=comm)
+                t1 = time.perf_counter()
+                n_ref = estimate.refined_n_front(run.case["mesh"]["n_front"], estimate.MESH_FACTOR ** 2) if comm.rank == 0 else None
+                n_ref = comm.bcast(n_ref, root=0)
+                k_ref = 2 * (run.case["contact"]["harmonics"] if comm.rank == 0 else 0)
+                k_ref = comm.bcast(k_ref, root=0)
+                ref = bie_mpi.solve(BASE, overrides={**point, "mesh.n_front": n_ref, "contact.harmonics": k_ref}, comm=comm)
+                if comm.rank:
+                    continue
+                a = run.groups["sif"][1]
+                row = {"b": b, "g": g, "k2a": k2a, "n_front": run.case["mesh"]["n_front"], "n_front_ref": n_ref,
+                       "harmonics_ref": k_ref, "seconds": t1 - t0, "seconds_ref": time.perf_counter() - t1,
+                       "converged": bool(run.convergence["converged"]), "converged_ref": bool(ref.convergence["converged"])}
+                for i, name in enumerate(estimate.NAMES):
+                    r, e, r_ref = run.peak_ratios[i], a[f"{name}_error"], ref.peak_ratios[i]
+                    row[name] = {"R": r, "error": e, "harmonics": a[f"{name}_error_harmonics"],
+                                 "mesh_closure": a[f"{name}_error_mesh_closure"], "R_ref": r_ref,
+                                 "within": bool(abs(r_ref - r) <= e)}
+                print(f"b/a={b:g} g={g:g} k2a={k2a:g}: " + "; ".join(
+                    f"{name[:4]} R {row[name]['R']:.4f} ± {row[name]['error']:.4f} (K {row[name]['harmonics']:.4f}, "
+                    f"mesh+closure {row[name]['mesh_closure']:.4f}), refined {row[name]['R_ref']:.4f}: "
+                    f"{'within' if row[name]['within'] else 'OUTSIDE'}" for name in estimate.NAMES)
+                    + f"  ({row['seconds']:.0f} s + {row['seconds_ref']:.0f} s)", flush=True)
+                runs.append(row)
+                harness.save_runs(args.json, runs)
+
+
+if __name__ == "__main__":
+    main()
