@@ -1,22 +1,24 @@
 """The error of a friction result by refining each knob (contact.error_estimate: refine).
 
-For R = max over the period |K|/K_st at β = 0 (K_II) and β = 90° (K_III):
+For R = max over the period |K|/K_st at β = 0 (K_II) and β = 90° (K_III), with the error of a knob
+at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for a rate p, x' = x refined):
   harmonics: the loop again with K/2 odd harmonics on the same assembled rows (solvers.harmonics
       reuse; only the LU is redone, the shifts γλ_k depend on the time step 2π/(4K)):
-          e_K = |R(K) − R(K/2)| / (2^HARMONIC_RATE − 1),
-      the backward difference's dynamic error falls about 4× per doubling of K (docs/performance.md,
-      "Slip rate"; penny k2a = 1 and 3, g = 0.3, n_front 72: K = 8 → 16 moved R by 0.7–1.6 %,
-      16 → 32 by ≤ 0.1 %), so HARMONIC_RATE = 2;
-  mesh and closure: the same loop on a mesh with n_front × MESH_FACTOR (rounded up to a multiple of 4; its own harmonics assembled
-      by the same min_ppw, so more of them): e_h = |R(n_front·4/3) − R(n_front)|. The two knobs are one
-      here because the closure threshold is a number of elements per wavelength: a finer mesh
-      assembles harmonics the coarse one closes, and closing a harmonic moves R by up to several %
-      (benchmarks/closure_error.py), far more than the elements' own error (≤ 0.1 % without contact).
-      No rate is assumed for this knob (the closure does not converge smoothly): the whole step is
-      taken as the error of the coarser mesh.
-The estimate is e_K + e_h; the refined mesh's own R is written too, and whether both refined loops
-converged (error_loops_converged: an estimate from a stopped loop is no estimate). Cost: one more loop per friction
-value and one more set of harmonics on the finer mesh (≈ 2–4× the run).
+          e_K = |R(K) − R(K/2)| / (2^HARMONIC_RATE − 1).
+      The backward difference alone falls about 4× per doubling of K (docs/performance.md, "Slip
+      rate"), but where the added harmonics fall on the closure the steps are not monotone (§7):
+      HARMONIC_RATE = 1.
+  mesh and closure: the same loop on a mesh with n_front × MESH_FACTOR (rounded up to a multiple of 4;
+      its own harmonics assembled by the same min_ppw, so more of them):
+          e_h = |R(n_front·4/3) − R(n_front)| / (1 − (3/4)^p),  p = MESH_RATE[mesh.element].
+      The two knobs are one here because the closure threshold is a number of elements per wavelength:
+      a finer mesh assembles harmonics the coarse one closes. The rates are the slowest measured:
+      piecewise constants converge like h^0.7–1 (README, "Refinement"); for the √-weighted families,
+      h³ without contact, but with friction their steps are dominated by the closure (§7): 1.
+The estimate is e_K + e_h; the two refined results are written too, and whether both refined loops
+converged (error_loops_converged: an estimate from a stopped loop is no estimate). Checked against
+runs refined in every knob: benchmarks/error_check.py. Cost: one more loop per friction value and one
+more set of harmonics on the finer mesh (≈ 2–4× the run).
 """
 import copy
 import math
@@ -27,8 +29,9 @@ from ..solvers import friction
 from ..solvers.friction import odd_orders
 from ..solvers.harmonics import HarmonicSet
 
-HARMONIC_RATE = 2.0
+HARMONIC_RATE = 1.0
 MESH_FACTOR = 4.0 / 3.0
+MESH_RATE = {"constant": 0.7, "sqrt_constant": 1.0, "sqrt_quadratic": 1.0}
 NAMES = ("KII_max_over_static_beta0", "KIII_max_over_static_beta90")
 
 
@@ -45,6 +48,11 @@ def _loops(st, grid, hset, strengths, comm):
         state = friction.solve(hset, grid, st.n, g, c, comm, lambda m: None)
         out.append((peak(st, grid, state), bool(state["converged"])) if comm.rank == 0 else None)
     return out
+
+
+def mesh_divisor(element):
+    """1 − (1/MESH_FACTOR)^p for the family's MESH_RATE p."""
+    return 1.0 - MESH_FACTOR ** (-MESH_RATE[element])
 
 
 def refined_n_front(n_front, factor=MESH_FACTOR):
@@ -85,9 +93,10 @@ def estimate(st, grid, hset, strengths, results, comm, log=None):
     out = []
     for r, (rh, ok_h), (rf, ok_f) in zip(results, r_half, r_fine):
         e_k = np.abs(r - rh) / (2.0 ** HARMONIC_RATE - 1.0)
-        e_h = np.abs(rf - r)
+        e_h = np.abs(rf - r) / mesh_divisor(st.case["mesh"]["element"])
+        rate = MESH_RATE[st.case["mesh"]["element"]]
         attrs = {"error_method": f"refine: {half} harmonics on the same rows (rate {HARMONIC_RATE:g}); "
-                                 f"n_front {fine.case['mesh']['n_front']} with its own closure threshold",
+                                 f"n_front {fine.case['mesh']['n_front']} with its own closure threshold (rate {rate:g})",
                  "error_assembled_harmonics": np.array(assembled), "error_loops_converged": ok_h and ok_f}
         for i, name in enumerate(NAMES):
             attrs.update({f"{name}_error": float(e_k[i] + e_h[i]), f"{name}_error_harmonics": float(e_k[i]),

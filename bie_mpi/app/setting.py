@@ -10,7 +10,6 @@ from ..bem.material import Material
 from ..bem import rays
 from ..bem.basis import FAMILY_DEGREE, Basis
 from ..bem.operator import Operator
-from ..bem.weighted_operator import WeightedOperator
 from ..results import richardson
 from ..results.groups import ratio_to_static
 from ..results.sif import FrontStations, FrontValues, at_front, static_sif
@@ -82,6 +81,9 @@ class Setting:
     def operator(self, k=1):
         """The operator at frequency k·ω; with contact the harmonics share their static part."""
         if self.basis is not None:
+            # here, not at the top: it loads numba (≈ 0.1 GB and 0.2 s per process), which only the
+            # √-weighted families use (bem.compiled)
+            from ..bem.weighted_operator import WeightedOperator
             return WeightedOperator(self.mesh, k * self.k2a, self.mat.nu, self.basis, kernel=self.sv["kernel"],
                                     static_cache=self.static_cache)
         return Operator(self.mesh, k * self.k2a, self.mat.nu, kernel=self.sv["kernel"],

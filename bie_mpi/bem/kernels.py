@@ -18,8 +18,6 @@ The n = 1 terms vanish, so dA = A - A0 and dB = B - B0 are O((k2 r)^2); the odd 
 """
 import numpy as np
 
-from . import compiled
-
 # Defaults of the hybrid: series below SWITCH with N_TERMS terms, closed form above, where both are
 # accurate (see dynamic_coefficients; measured: docs/performance.md, "Kernel accuracy").
 SWITCH = 2.5
@@ -159,6 +157,7 @@ class CoefficientTable:
         self.table = np.stack([dA, dB], axis=-1)
 
     def __call__(self, r):
+        from . import compiled          # numba: loaded only by the runs that use the √-weighted families
         r = np.asarray(r, dtype=float)
         dA, dB = compiled.table_coefficients(r.reshape(-1), self.k2, TABLE_STEP, self.table)
         return dA.reshape(r.shape), dB.reshape(r.shape)

@@ -19,8 +19,6 @@ smooth in the Gauss variables.
 """
 import numpy as np
 
-from . import compiled
-
 # An edge end is on the front when |1 − ρ²| is below this (the mesh puts front vertices on it to rounding).
 ON_FRONT = 1e-9
 
@@ -168,6 +166,7 @@ def _tensor_sum(rays, lines, iso, aniso):
     """Σ_{edges, t} W_t Σ_k P_k (iso_k δ + aniso_k ê ê)/(4π) as (K, M, 3) (F11, F12, F22), from the radial
     moments iso_k, aniso_k (K, V, nt) of r^k, with L(x + rê) = Σ_k P_k r^k from `lines`
     (bem.basis.Basis.lines; None: L = 1)."""
+    from . import compiled              # numba: loaded only by the runs that use the √-weighted families
     if lines is None:
         K = rays.R.shape[0]
         lines = (np.zeros((K, 2)), np.zeros(rays.e.shape), np.ones((K, 1, 1)), np.zeros((1, 2), dtype=np.int64))

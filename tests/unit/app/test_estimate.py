@@ -45,7 +45,7 @@ def test_errors_follow_the_formulas(runs):
     for i, name in enumerate(estimate.NAMES):
         r = est.peak_ratios[i]
         e_k = abs(r - a[f"{name}_half_harmonics"]) / (2 ** estimate.HARMONIC_RATE - 1)
-        e_h = abs(r - a[f"{name}_refined_mesh"])
+        e_h = abs(r - a[f"{name}_refined_mesh"]) / (1 - (3 / 4) ** estimate.MESH_RATE["sqrt_quadratic"])
         assert np.isclose(a[f"{name}_error_harmonics"], e_k, rtol=1e-12, atol=0)
         assert np.isclose(a[f"{name}_error_mesh_closure"], e_h, rtol=1e-12, atol=0)
         assert np.isclose(a[f"{name}_error"], e_k + e_h, rtol=1e-12, atol=0)

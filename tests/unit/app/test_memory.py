@@ -43,6 +43,17 @@ def test_memory_estimate_matches_measured_peaks():
         assert measured <= est <= 1.25 * measured, (n_front, est)
 
 
+def test_memory_estimate_matches_measured_peaks_of_the_default_family():
+    """sqrt_quadratic (numba loaded), complex, 2 ranks, no contact, `/usr/bin/time -v` of the CLI run:
+    0.2545 GB (cases/penny.yaml, k2a = 1), 0.2487 GB (cases/ellipse_a2.yaml, k2a = 6); covered, overstated
+    by at most 25 %."""
+    for name, k2a, measured in (("penny.yaml", 1.0, 0.2545e9), ("ellipse_a2.yaml", 6.0, 0.2487e9)):
+        case = casemod.validate(yaml.safe_load((REPO_ROOT / "cases" / name).read_text()))
+        case["load"]["k2a"] = k2a
+        est = memory.estimate(case, meshmod.build(case), ranks=2)["per_rank"]
+        assert measured <= est <= 1.25 * measured, (name, est)
+
+
 def test_memory_estimate_covers_a_contact_run():
     """tests/cases/penny_friction_constant.yaml (n_front 128, 16 harmonics, complex), measured peak RSS per rank:
     0.334 GB on 1 rank, 0.288 GB on 2 (LU in place); covered, overstated by at most 30 %."""
