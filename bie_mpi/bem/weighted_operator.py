@@ -15,8 +15,8 @@ Quadrature, by distance d from x_p to the element's centroid in element diameter
   d < MID_FACTOR: the fine element rule of the static part; beyond: the coarse rules;
 element rules are polar about the centroid (w·L_j in their weights), their weights corrected to
 integrate the monomials up to a degree as the REFERENCE_RULE does (_fit_moments); the dynamic
-remainder's coefficients come from a table (kernels.CoefficientTable); the inner loops are compiled (bem.compiled). Measured accuracy of these
-choices: docs/performance.md, "Element families".
+remainder's coefficients come from a table (kernels.CoefficientTable); the inner loops are compiled
+(bem.compiled). Measured accuracy of these choices: docs/performance.md, "Element families".
 """
 import numpy as np
 
