@@ -41,9 +41,18 @@ def table_coefficients(r, k2, step, table):
 
 
 @njit(cache=True, nogil=True)
+def _accumulate(out, p, e, wts, q, f11, f12, f22):
+    """out[p, e, j] += (F11, F12, F22) · wts[e, q, j] for every function j."""
+    for j in range(wts.shape[2]):
+        w = wts[e, q, j]
+        out[p, e, j, 0] += f11 * w
+        out[p, e, j, 1] += f12 * w
+        out[p, e, j, 2] += f22 * w
+
+
+@njit(cache=True, nogil=True)
 def static_rule_sums(x, pair_p, pair_e, pts, wts, A0, B0, out):
     """out[p, e] = Σ_q F_static(pts[e, q] − x[p]) ⊗ wts[e, q] for each pair (real)."""
-    M = wts.shape[2]
     for k in range(pair_p.shape[0]):
         p, e = pair_p[k], pair_e[k]
         x1, x2 = x[p, 0], x[p, 1]
@@ -54,18 +63,13 @@ def static_rule_sums(x, pair_p, pair_e, pts, wts, A0, B0, out):
             s = INV_4PI / (rr * np.sqrt(rr))
             sb = s * B0 / rr
             f11, f12, f22 = s * A0 + sb * r1 * r1, sb * r1 * r2, s * A0 + sb * r2 * r2
-            for j in range(M):
-                w = wts[e, q, j]
-                out[p, e, j, 0] += f11 * w
-                out[p, e, j, 1] += f12 * w
-                out[p, e, j, 2] += f22 * w
+            _accumulate(out, p, e, wts, q, f11, f12, f22)
 
 
 @njit(cache=True, nogil=True)
 def dynamic_rule_sums(x, pair_p, pair_e, pts, wts, k2, step, table, out):
     """out[p, e] = Σ_q ΔF(pts[e, q] − x[p]) ⊗ wts[e, q] for each pair (complex); (dA, dB) from `table`
     (_interpolate)."""
-    M = wts.shape[2]
     for k in range(pair_p.shape[0]):
         p, e = pair_p[k], pair_e[k]
         x1, x2 = x[p, 0], x[p, 1]
@@ -78,11 +82,7 @@ def dynamic_rule_sums(x, pair_p, pair_e, pts, wts, k2, step, table, out):
             s = INV_4PI / (rr * r)
             sa, sb = s * dA, s * dB / rr
             f11, f12, f22 = sa + sb * (r1 * r1), sb * (r1 * r2), sa + sb * (r2 * r2)
-            for j in range(M):
-                w = wts[e, q, j]
-                out[p, e, j, 0] += f11 * w
-                out[p, e, j, 1] += f12 * w
-                out[p, e, j, 2] += f22 * w
+            _accumulate(out, p, e, wts, q, f11, f12, f22)
 
 
 @njit(cache=True, nogil=True)
