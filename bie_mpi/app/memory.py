@@ -71,7 +71,20 @@ def resolved_harmonics(case, mesh):
 def estimate(case, mesh, ranks, complex_build=True, free_system=False):
     """Peak bytes per rank (the worst rank) and what it is made of, as a dict. free_system: H_1 is
     also factorised unshifted (a sweep task's no-contact curve beside its friction runs), c more
-    units on the first harmonic's group when the contact shift is non-zero."""
+    units on the first harmonic's group when the contact shift is non-zero. With
+    contact.error_estimate: refine the larger of this mesh's and the refined mesh's (app.estimate
+    frees the run's harmonics before it assembles the refined ones)."""
+    out = _estimate(case, mesh, ranks, complex_build, free_system)
+    if case["contact"] is not None and case["contact"].get("error_estimate") == "refine":
+        from ..bem import mesh as meshmod
+        from .estimate import refined_case
+        fine = refined_case(case)
+        other = _estimate(fine, meshmod.build(fine), ranks, complex_build, free_system)
+        out = max(out, other, key=lambda e: e["per_rank"])
+    return out
+
+
+def _estimate(case, mesh, ranks, complex_build, free_system):
     n_el = mesh.n * points_per_element(case["mesh"]["element"])   # unknown points
     unknowns = 2 * n_el
     k_res = resolved_harmonics(case, mesh)

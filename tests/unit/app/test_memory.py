@@ -186,3 +186,15 @@ def test_check_info_and_refusal_are_one_line():
     need_one = est["per_rank"]
     assert memory.check(case, mesh, 2, 1, allow=False, available=1.5 * need_one)[1] is None
     assert memory.check(case, mesh, 2, 2, allow=False, available=1.5 * need_one)[1] is not None
+
+
+def test_error_estimate_counts_the_refined_mesh():
+    """contact.error_estimate: refine assembles the harmonics of n_front × 4/3 after freeing the run's:
+    the estimate is that mesh's when it is the larger."""
+    from bie_mpi.app.estimate import refined_case
+    case = build_case(1.0, 1.0, 0.3, mesh={"n_front": 64}, contact={"error_estimate": "refine"})
+    plain = build_case(1.0, 1.0, 0.3, mesh={"n_front": 64})
+    fine = refined_case(plain)
+    got = memory.estimate(case, meshmod.build(case), ranks=2)["per_rank"]
+    assert got == memory.estimate(fine, meshmod.build(fine), ranks=2)["per_rank"]
+    assert got > memory.estimate(plain, meshmod.build(plain), ranks=2)["per_rank"]
