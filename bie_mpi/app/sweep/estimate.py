@@ -60,9 +60,18 @@ RATES = {"start": START, "assembly_dynamic": A_DYNAMIC, "assembly_static": A_STA
 
 
 def task_seconds_of(case, frictions, ranks=RANKS, mesh=None):
-    """Seconds of one task whose case at its first friction value is `case` (the cost model above)."""
+    """Seconds of one task whose case at its first friction value is `case` (the cost model above);
+    with contact.error_estimate: refine (app.estimate) plus the refined mesh's assembly and loops and
+    the loops of K/2 harmonics on the reused rows (taken as half the run's loops)."""
     terms = cost_terms(case, frictions, ranks, mesh)
-    return sum(RATES[k] * v for k, v in terms.items())
+    seconds = sum(RATES[k] * v for k, v in terms.items())
+    contact = [f for f in frictions if f is not None]
+    if case["contact"] is not None and contact and case["contact"]["error_estimate"] == "refine":
+        from ..estimate import refined_case
+        fine = cost_terms(refined_case(case), contact, ranks)
+        seconds += sum(RATES[k] * v for k, v in fine.items() if k != "start")
+        seconds += 0.5 * (RATES["solve"] * terms["solve"] + RATES["element"] * terms["element"])
+    return seconds
 
 
 def task_seconds(spec, base, params, ranks=RANKS):
