@@ -17,6 +17,7 @@ import bie_mpi
 from mpi4py import MPI
 
 import harness
+from bie_mpi import config
 from bie_mpi.app import estimate
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -45,7 +46,7 @@ def main():
                 t0 = time.perf_counter()
                 run = bie_mpi.solve(BASE, overrides={**point, "contact.error_estimate": "refine"}, comm=comm)
                 t1 = time.perf_counter()
-                n_ref = estimate.refined_n_front(run.case["mesh"]["n_front"], estimate.MESH_FACTOR ** 2) if comm.rank == 0 else None
+                n_ref = config.refined_n_front(run.case["mesh"]["n_front"], estimate.MESH_FACTOR ** 2) if comm.rank == 0 else None
                 n_ref = comm.bcast(n_ref, root=0)
                 k_ref = 2 * (run.case["contact"]["harmonics"] if comm.rank == 0 else 0)
                 k_ref = comm.bcast(k_ref, root=0)

@@ -20,17 +20,15 @@ converged (error_loops_converged: an estimate from a stopped loop is no estimate
 runs refined in every knob: benchmarks/error_check.py. Cost: one more loop per friction value and one
 more set of harmonics on the finer mesh (≈ 2–4× the run).
 """
-import copy
-import math
-
 import numpy as np
 
+from .. import config
 from ..solvers import friction
 from ..solvers.friction import odd_orders
 from ..solvers.harmonics import HarmonicSet
 
 HARMONIC_RATE = 1.0
-MESH_FACTOR = 4.0 / 3.0
+MESH_FACTOR = config.REFINE_FACTOR
 MESH_RATE = {"constant": 0.7, "sqrt_constant": 1.0, "sqrt_quadratic": 1.0}
 NAMES = ("KII_max_over_static_beta0", "KIII_max_over_static_beta90")
 
@@ -55,18 +53,6 @@ def mesh_divisor(element):
     return 1.0 - MESH_FACTOR ** (-MESH_RATE[element])
 
 
-def refined_n_front(n_front, factor=MESH_FACTOR):
-    """n_front × factor, rounded up to the multiple of 4 a quarter mesh needs (config.schema)."""
-    return 4 * int(math.ceil(n_front * factor / 4 - 1e-9))
-
-
-def refined_case(case):
-    """The case with n_front × MESH_FACTOR (the resolved one: auto already replaced)."""
-    fine = copy.deepcopy(case)
-    fine["mesh"]["n_front"] = refined_n_front(case["mesh"]["n_front"])
-    return fine
-
-
 def estimate(st, grid, hset, strengths, results, comm, log=None):
     """Error attributes {name: value} per friction strength (rank 0; [] elsewhere), from R of the run
     (results[i] on rank 0, for strengths[i]) and the refined knobs. hset, the run's harmonics, is
@@ -80,7 +66,7 @@ def estimate(st, grid, hset, strengths, results, comm, log=None):
     hset.destroy()
     r_half = _loops(st, grid_h, hset_h, strengths, comm)
     hset_h.destroy()
-    fine = Setting(refined_case(st.case))
+    fine = Setting(config.refined_case(st.case))
     if log:
         log(f"error estimate: {half} harmonics on the same rows done; mesh n_front {fine.case['mesh']['n_front']} "
             f"({fine.n} points)")

@@ -26,6 +26,7 @@ compared with MemAvailable from /proc/meminfo.
 """
 import numpy as np
 
+from .. import config
 from ..bem.basis import points_per_element
 from ..solvers.friction import odd_orders
 
@@ -77,8 +78,7 @@ def estimate(case, mesh, ranks, complex_build=True, free_system=False):
     out = _estimate(case, mesh, ranks, complex_build, free_system)
     if case["contact"] is not None and case["contact"].get("error_estimate") == "refine":
         from ..bem import mesh as meshmod
-        from .estimate import refined_case
-        fine = refined_case(case)
+        fine = config.refined_case(case)
         other = _estimate(fine, meshmod.build(fine), ranks, complex_build, free_system)
         out = max(out, other, key=lambda e: e["per_rank"])
     return out

@@ -48,6 +48,20 @@ def coarse_case(case):
     return {**case, "mesh": {**case["mesh"], "n_front": n_front, "richardson_n_front": 0}}
 
 
+# contact.error_estimate: refine refines the mesh by this factor in n_front (app.estimate).
+REFINE_FACTOR = 4.0 / 3.0
+
+
+def refined_n_front(n_front, factor=REFINE_FACTOR):
+    """n_front × factor, rounded up to the multiple of 4 a quarter mesh needs (config.schema)."""
+    return 4 * int(math.ceil(n_front * factor / 4 - 1e-9))
+
+
+def refined_case(case):
+    """The resolved case with n_front × REFINE_FACTOR: the mesh knob of contact.error_estimate: refine."""
+    return {**case, "mesh": {**case["mesh"], "n_front": refined_n_front(case["mesh"]["n_front"])}}
+
+
 def short_repr(value, limit=80):
     """repr(value) for a one-line message: at most `limit` characters (a huge int has no repr)."""
     try:

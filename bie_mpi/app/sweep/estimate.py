@@ -67,8 +67,7 @@ def task_seconds_of(case, frictions, ranks=RANKS, mesh=None):
     seconds = sum(RATES[k] * v for k, v in terms.items())
     contact = [f for f in frictions if f is not None]
     if case["contact"] is not None and contact and case["contact"]["error_estimate"] == "refine":
-        from ..estimate import refined_case
-        fine = cost_terms(refined_case(case), contact, ranks)
+        fine = cost_terms(config.refined_case(case), contact, ranks)
         seconds += sum(RATES[k] * v for k, v in fine.items() if k != "start")
         seconds += 0.5 * (RATES["solve"] * terms["solve"] + RATES["element"] * terms["element"])
     return seconds

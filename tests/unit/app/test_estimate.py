@@ -9,6 +9,7 @@ import pytest
 from mpi4py import MPI
 
 import bie_mpi
+from bie_mpi import config
 from bie_mpi.app import estimate
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
@@ -25,7 +26,7 @@ def _run(**extra):
 
 @pytest.fixture(scope="module")
 def runs():
-    refined_n = estimate.refined_n_front(SMALL["mesh.n_front"])
+    refined_n = config.refined_n_front(SMALL["mesh.n_front"])
     return (_run(**{"contact.error_estimate": "refine"}), _run(**{"contact.harmonics": SMALL["contact.harmonics"] // 2}),
             _run(**{"mesh.n_front": refined_n}))
 
@@ -58,5 +59,5 @@ def test_no_estimate_by_default(runs):
 
 
 def test_refined_n_front_is_a_multiple_of_4():
-    assert [estimate.refined_n_front(n) for n in (24, 72, 176, 256)] == [32, 96, 236, 344]
-    assert estimate.refined_n_front(176, estimate.MESH_FACTOR ** 2) == 316
+    assert [config.refined_n_front(n) for n in (24, 72, 176, 256)] == [32, 96, 236, 344]
+    assert config.refined_n_front(176, estimate.MESH_FACTOR ** 2) == 316

@@ -191,7 +191,7 @@ def test_check_info_and_refusal_are_one_line():
 def test_error_estimate_counts_the_refined_mesh():
     """contact.error_estimate: refine assembles the harmonics of n_front × 4/3 after freeing the run's:
     the estimate is that mesh's when it is the larger."""
-    from bie_mpi.app.estimate import refined_case
+    from bie_mpi.config import refined_case
     case = build_case(1.0, 1.0, 0.3, mesh={"n_front": 64}, contact={"error_estimate": "refine"})
     plain = build_case(1.0, 1.0, 0.3, mesh={"n_front": 64})
     fine = refined_case(plain)

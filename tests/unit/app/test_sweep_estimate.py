@@ -2,9 +2,8 @@
 mesh's assembly and loops, and half its loops again (the K/2 harmonics on the reused rows)."""
 import pytest
 
-from bie_mpi.app.estimate import refined_case
 from bie_mpi.app.sweep import estimate as est
-from bie_mpi.config import build_case
+from bie_mpi.config import build_case, refined_case
 
 FRICTIONS = [None, 0.02, 0.3]
 
@@ -24,3 +23,18 @@ def test_no_contact_task_ignores_the_key():
     case = build_case(1.0, 1.0, 0.02, mesh={"element": "constant", "n_front": 64}, contact={"error_estimate": "refine"})
     plain = build_case(1.0, 1.0, 0.02, mesh={"element": "constant", "n_front": 64})
     assert est.task_seconds_of(case, [None]) == est.task_seconds_of(plain, [None])
+
+
+def test_the_runner_side_does_not_load_petsc():
+    """The sweep runner launches `mpirun` for each task: it must not initialise MPI itself (a parent
+    with MPI initialised passes its OpenMPI singleton environment on, and the task's mpirun exits 1 at
+    once). Its estimate of a refine task goes through config.refined_case, not app.estimate."""
+    import subprocess
+    import sys
+    code = ("import sys; from bie_mpi.app.sweep import runner, estimate; from bie_mpi import config; "
+            "c = config.build_case(1.0, 1.0, 0.3, mesh={'element': 'constant', 'n_front': 64}, "
+            "contact={'error_estimate': 'refine'}); estimate.estimate(c, [None, 0.3]); "
+            "print(sorted(m for m in ('petsc4py', 'mpi4py', 'petsc4py.PETSc', 'mpi4py.MPI') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]", out.stdout
