@@ -18,7 +18,7 @@ from ..runtime.petsc_log import event
 from ..results.groups import contact_groups, no_contact_groups
 from ..solvers import dense, friction
 from ..solvers.harmonics import factor_checked
-from .estimate import estimate, peak
+from .estimate import estimate, recorded
 from .setting import Setting
 
 
@@ -81,26 +81,27 @@ def contact(st, comm):
     t2 = time.perf_counter()
     timing = {"assembly": hset.timing["assembly"], "factorisation": hset.timing["factorisation"],
               "setup": t1 - t0, "solve": t2 - t1, "iteration": (t2 - t1) / max(1, state["iterations"] if state else 1)}
-    errors = None
+    groups = None
+    if comm.rank == 0:
+        with event("BIE_SIFs"):
+            groups = contact_groups(st, grid, state, g)
     if c["error_estimate"] == "refine":
         log(comm, "error estimate: refining each knob (app.estimate)")
-        errors = estimate(st, grid, hset, [g], [peak(st, grid, state) if comm.rank == 0 else None], comm,
+        errors = estimate(st, grid, hset, [g], [recorded(groups["sif"][1]) if comm.rank == 0 else None], comm,
                           lambda m: log(comm, m))
         timing["error_estimate"] = time.perf_counter() - t2
+        if errors:
+            groups["sif"][1].update(errors[0])
+            e = errors[0]
+            log(comm, f"estimated error: K_II/K_st(β=0) ± {e['KII_max_over_static_beta0_error']:.2e}, "
+                      f"K_III/K_st(β=90°) ± {e['KIII_max_over_static_beta90_error']:.2e} (harmonics "
+                      f"{e['KII_max_over_static_beta0_error_harmonics']:.1e}/{e['KIII_max_over_static_beta90_error_harmonics']:.1e}, "
+                      f"mesh and closure {e['KII_max_over_static_beta0_error_mesh_closure']:.1e}/"
+                      f"{e['KIII_max_over_static_beta90_error_mesh_closure']:.1e})")
     else:
         hset.destroy()
     if comm.rank != 0:
         return None, timing
-    with event("BIE_SIFs"):
-        groups = contact_groups(st, grid, state, g)
-    if errors:
-        groups["sif"][1].update(errors[0])
-        e = errors[0]
-        log(comm, f"estimated error: K_II/K_st(β=0) ± {e['KII_max_over_static_beta0_error']:.2e}, "
-                  f"K_III/K_st(β=90°) ± {e['KIII_max_over_static_beta90_error']:.2e} (harmonics "
-                  f"{e['KII_max_over_static_beta0_error_harmonics']:.1e}/{e['KIII_max_over_static_beta90_error_harmonics']:.1e}, "
-                  f"mesh and closure {e['KII_max_over_static_beta0_error_mesh_closure']:.1e}/"
-                  f"{e['KIII_max_over_static_beta90_error_mesh_closure']:.1e})")
     energy = groups["energy"][1]
     log(comm, f"friction loop: {state['iterations']} iterations, residual {state['history'][-1]:.3e}, "
               f"{'converged' if state['converged'] else 'NOT converged'}; energy in {energy['work_in']:.6g} = "

@@ -38,6 +38,11 @@ def peak(st, grid, state):
     return np.array(st.peak_at_front(grid, st.sif(state["du_hat"])))
 
 
+def recorded(sif_attrs):
+    """(R at β = 0, R at 90°) as a run's /sif attributes hold them."""
+    return np.array([sif_attrs[name] for name in NAMES])
+
+
 def _loops(st, grid, hset, strengths, comm):
     """(R, converged) of every friction strength on one set of harmonics (rank 0; None elsewhere)."""
     c = st.case["contact"]

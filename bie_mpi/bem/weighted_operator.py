@@ -155,7 +155,7 @@ class WeightedOperator(Operator):
         if len(p):
             ray = rays.Rays(cols.edges, x[p], e, DYNAMIC_T, DYNAMIC_U)
             lines = None if self.m == 1 else self.basis.lines(ray.x, ray.e, e, s)
-            f[p, e] = rays.dynamic_integral(ray, self.mesh.aspect, self._table(), lines)
+            f[p, e] = rays.dynamic_integral(ray, self.mesh.aspect, table, lines)
         return self._finish(f, cols)
 
     def _by_rules(self, x, rules, cols, sums, dtype):

@@ -6,7 +6,6 @@ for the no-contact curve) and the projection loop reruns per kτ; the task file 
 import os
 import time
 
-import numpy as np
 import yaml
 
 from ... import config
@@ -15,7 +14,7 @@ from ...results.groups import contact_groups, no_contact_groups
 from ...solvers import friction as fr
 from ...solvers.harmonics import HarmonicSet
 from ..drivers import log, no_contact
-from ..estimate import estimate
+from ..estimate import estimate, recorded
 from ..provenance import provenance
 from ..setting import Setting
 from .spec import FRICTION_KEY, label, spec_case, task_path, tasks
@@ -51,12 +50,6 @@ def _task_groups(res, f, case_f, seconds):
     groups = {f"{label(f)}/{name}": (res[name][0], dict(res[name][1])) for name in ("sif", "convergence") if name in res}
     groups[f"{label(f)}/sif"][1].update(converged=bool(conv["converged"]), case=config.dump(case_f), seconds=seconds)
     return groups, conv["iterations"]
-
-
-def peak_of(groups, f):
-    """(R at β = 0, R at 90°) recorded for friction value f in the task's groups."""
-    a = groups[f"{label(f)}/sif"][1]
-    return np.array([a["KII_max_over_static_beta0"], a["KIII_max_over_static_beta90"]])
 
 
 def run_task(spec, base, folder, task_id, comm, force=False):
@@ -108,7 +101,7 @@ def _compute(spec, base, task_id, params, path, comm):
     if hset is not None and grid is not None and contact and case["contact"]["error_estimate"] == "refine":
         st.case = spec_case(spec, base, params, contact[0])
         strengths = [config.friction_strength(spec_case(spec, base, params, f)) for f in contact]
-        results = [peak_of(groups, f) for f in contact] if comm.rank == 0 else None
+        results = [recorded(groups[f"{label(f)}/sif"][1]) for f in contact] if comm.rank == 0 else None
         for f, attrs in zip(contact, estimate(st, grid, hset, strengths, results or [None] * len(contact), comm)):
             groups[f"{label(f)}/sif"][1].update(attrs)
     elif hset is not None:
