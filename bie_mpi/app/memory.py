@@ -14,7 +14,7 @@ group, one *unit* = 16 B × (2N)² / p (this rank's rows as complex numbers):
 - with contact and several dynamic harmonics on the group, the static rows they share (real,
   bem.operator.Operator static_cache): ½ unit until the last harmonic is assembled.
 
-Peak per rank = BASE (BASE_WEIGHTED for the √-weighted families) + unit × (K_g (1 + c) + 1 + ¾ [p > 1] [+ ½]), K_g = harmonics on the rank's group:
+Peak per rank = BASE (BASE_WEIGHTED where bem.compiled is loaded) + unit × (K_g (1 + c) + 1 + ¾ [p > 1] [+ ½]), K_g = harmonics on the rank's group:
 1 without contact; with contact the resolved odd harmonics (elements per shear wavelength ≥
 contact.min_ppw, as HarmonicSet decides; the rest take the impedance closure and cost nothing) dealt
 to G = min(ranks, resolved) groups round-robin. At k2a = 0 every harmonic shares one rows block.
@@ -39,12 +39,15 @@ SCALAPACK_WORK = 0.75
 # Interpreter, numpy, MPI, PETSc, mesh and operator tables per rank [B], rounded up from the measured
 # value (docs/performance.md, "Memory model").
 BASE = 0.2e9
-# The same for the √-weighted families, which also load numba, llvmlite and the compiled loops
-# (bem.compiled: +0.10 GB), measured 0.21 GB on a tiny mesh, rounded up (docs/performance.md, "Memory model").
+# The same for the runs that load numba, llvmlite and the compiled loops (bem.compiled: +0.10 GB): the
+# √-weighted families, and piecewise constants at k2a > 0 (their dynamic remainder); measured 0.21 GB
+# on a tiny mesh, rounded up (docs/performance.md, "Memory model").
 BASE_WEIGHTED = 0.22e9
-# With contact, the friction loop's state, the impedance closure and their temporaries on top of BASE
-# [B] (measured: docs/performance.md, "Memory model").
-CONTACT_BASE = 0.1e9
+# With contact, the impedance closure, the time grid and the loop's bookkeeping on top of BASE [B]
+# (measured: docs/performance.md, "Memory model"), plus LOOP_ARRAYS sample arrays (Nt, N, 2) of the
+# loop's state: z, q, y, f, their temporaries and Anderson's 2m history.
+CONTACT_BASE = 0.03e9
+LOOP_ARRAYS = 8
 GB = 1e9
 
 
@@ -111,8 +114,13 @@ def _estimate(case, mesh, ranks, complex_build, free_system):
         units = (blocks + k_g * c + free + 1.0 + (SCALAPACK_WORK if p > 1 else 0.0) + static) if k_g else 0.0
         if unit * units > worst:
             worst, worst_kg, worst_p = unit * units, k_g, p
-    base = BASE if case["mesh"]["element"] == "constant" else BASE_WEIGHTED
-    return {"per_rank": base + (CONTACT_BASE if contact else 0.0) + worst, "unknowns": unknowns, "harmonics": k_res,
+    compiled = case["mesh"]["element"] != "constant" or case["load"]["k2a"] > 0
+    base = BASE_WEIGHTED if compiled else BASE
+    loop = 0.0
+    if contact:
+        c_ = case["contact"]
+        loop = CONTACT_BASE + (LOOP_ARRAYS + 2 * c_["anderson"]) * 8.0 * 4 * c_["harmonics"] * unknowns
+    return {"per_rank": base + loop + worst, "unknowns": unknowns, "harmonics": k_res,
             "harmonics_per_group": worst_kg, "ranks_per_group": worst_p, "groups": groups}
 
 

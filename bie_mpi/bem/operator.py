@@ -55,6 +55,7 @@ class Operator:
         self.static_cache = static_cache
         self.gamma = kernels.wave_ratio(nu)
         self._columns = None
+        self._coefficient_table = None
 
     @property
     def columns(self):
@@ -118,32 +119,47 @@ class Operator:
         f[..., 0, 1] = f[..., 1, 0] = B0 * M12 / (4 * np.pi)
         return f
 
-    def _remainder(self, r, weights=None):
-        """ΔF at in-plane separations r (..., Q, 2) [summed over Q with `weights`] as (..., 2, 2)."""
-        comps = kernels.dynamic_remainder(r[..., 0], r[..., 1], self.k2a, self.gamma, 1.0, method=self.kernel,
-                                         n_terms=self.n_terms)
-        if weights is not None:
-            comps = [np.sum(weights * c, axis=-1) for c in comps]
-        d11, d12, d22 = comps
-        out = np.empty(d11.shape + (2, 2), dtype=complex)
-        out[..., 0, 0], out[..., 0, 1], out[..., 1, 0], out[..., 1, 1] = d11, d12, d12, d22
-        return out
+    def _table(self):
+        """(dA, dB)(k2·r) for every separation on the crack (kernels.CoefficientTable), built on first use."""
+        if self._coefficient_table is None:
+            r_max = 2.0 * np.sqrt(1.0 + self.mesh.aspect ** 2) + 1.0
+            self._coefficient_table = kernels.CoefficientTable(self.k2a, self.gamma, r_max, method=self.kernel,
+                                                               n_terms=self.n_terms)
+        return self._coefficient_table
 
     def _dynamic(self, rows, x, cols, own):
-        """∫ ΔF over every column element for the rows x (P, 2): (P, E, 2, 2)."""
-        r = cols.centroids[None, :, :] - x[:, None, :]
-        dist = np.linalg.norm(r, axis=2)
+        """∫ ΔF over every column element for the rows x (P, 2): (P, E, 2, 2), by the compiled rule sums
+        (bem.compiled.dynamic_rule_sums): the centroid rule on far pairs, the fan rule on near ones, the
+        polar rule on the own element."""
+        from . import compiled          # numba: loaded only by dynamic runs
+        table = self._table()
+        dist = np.linalg.norm(cols.centroids[None, :, :] - x[:, None, :], axis=2)
         near = dist < self.near_factor * cols.diam[None, :]
+        rule = np.zeros(near.shape, dtype=np.int8)          # 0 far, 1 near, 2 own
+        rule[near] = 1
         if own:
-            near[np.arange(len(rows)), rows] = False  # the own element is done by the polar rule
-        r_safe = np.where((dist > 0)[..., None], r, 1.0)
-        out = self._remainder(r_safe) * cols.areas[None, :, None, None]
-        p, e = np.nonzero(near)
-        if len(p):
-            out[p, e] = self._remainder(cols.near_pts[e] - x[p][:, None, :], cols.near_w[e])
-        if own:
-            out[np.arange(len(rows)), rows] = self._remainder(self.self_pts[rows] - x[:, None, :], self.self_w[rows])
-        return out
+            rule[np.arange(len(rows)), rows] = 2
+        out = np.empty((len(rows), cols.areas.shape[0], 1, 3), dtype=complex)
+        local = np.arange(len(rows))
+        for kind, pts, wts in ((0, cols.centroids[:, None, :], cols.areas[:, None]),
+                               (1, cols.near_pts, cols.near_w),
+                               (2, None, None)):
+            p, e = np.nonzero(rule == kind)
+            if not len(p):
+                continue
+            if kind == 2:   # the own element's polar rule is per collocation point: index it by the row
+                pts, wts, e_rule = self.self_pts[rows], self.self_w[rows], local[p]
+                buf = np.empty((len(rows), len(rows), 1, 3), dtype=complex)
+                compiled.dynamic_rule_sums(x, p, e_rule, pts, wts[..., None], table.k2, kernels.TABLE_STEP,
+                                           table.table, buf)
+                out[p, e] = buf[p, e_rule]
+                continue
+            compiled.dynamic_rule_sums(x, p, e, pts, np.ascontiguousarray(wts[..., None]), table.k2,
+                                       kernels.TABLE_STEP, table.table, out)
+        d11, d12, d22 = out[:, :, 0, 0], out[:, :, 0, 1], out[:, :, 0, 2]
+        f = np.empty(d11.shape + (2, 2), dtype=complex)
+        f[..., 0, 0], f[..., 0, 1], f[..., 1, 0], f[..., 1, 1] = d11, d12, d12, d22
+        return f
 
     def points_per_wavelength(self):
         """Elements per shear wavelength at this frequency (bem.mesh.Mesh.points_per_wavelength)."""

@@ -23,6 +23,10 @@ COMPLEX = np.iscomplexobj(np.zeros(1, dtype=PETSc.ScalarType))
 # checked"); an inexact solve that PETSc options put in its place (another preconditioner, a
 # Krylov method stopped at -ksp_rtol 1e-5 or -ksp_max_it) leaves 1e-6..1e-1 and is refused.
 SOLVE_RTOL = 1e-9
+# Random probes of the residual check (solve_checked): with 4 complex Gaussian probes the estimate
+# falls below ‖e‖/10 with probability ~1e-7 and below ‖e‖/1000 ~1e-23, far from mistaking an
+# inexact solve (residual ≥ 1e-6, 1000 × SOLVE_RTOL) for the LU (1e-13); fixed seed: reproducible.
+PROBES, PROBE_SEED = 4, 20261217
 
 
 class SolveError(RuntimeError):
@@ -229,19 +233,34 @@ class DenseSystem:
         solvers.conditioning.cond1_rows on the rows this rank holds."""
         return conditioning.cond1_rows(self.block, self.rows, self.shift, self.solve, self.comm)
 
+    def _probes(self):
+        """(W, Wᴴ H) for PROBES fixed complex Gaussian vectors w_i (E|w_ij|² = 1), built on first use
+        (collective: one product with this rank's rows and an allreduce)."""
+        if getattr(self, "_probe", None) is None:
+            rng = np.random.default_rng(PROBE_SEED)
+            n = self.block.shape[1]
+            w = (rng.normal(size=(PROBES, n)) + 1j * rng.normal(size=(PROBES, n))) / np.sqrt(2.0)
+            self._probe = (w, self.comm.allreduce(w[:, self.rows].conj() @ self.block))
+        return self._probe
+
     def solve_checked(self, rhs):
         """(x, H x) for a right-hand side given in full on every rank, with the residual checked:
-        SolveError (on every rank alike: the vectors are whole on each) above SOLVE_RTOL."""
+        SolveError (on every rank alike: the vectors are whole on each) above SOLVE_RTOL.
+
+        The residual e = S x − b is measured through PROBES random projections, c_i = (wᵢᴴ S) x − wᵢᴴ b,
+        ‖e‖ ≈ (mean |c_i|²)^½ (E|c_i|² = ‖e‖²): O(n) per solve instead of a product with H; H x is then
+        b − s x, exact to the checked residual."""
         rhs = np.asarray(rhs)
         x = self.solve(rhs)
-        hx = self.multiply(x)
+        w, wh = self._probes()
+        c = wh @ x + self.shift * (w.conj() @ x) - w.conj() @ rhs
         norm = np.linalg.norm(rhs)
-        res = np.linalg.norm(hx + self.shift * x - rhs) / norm if norm else np.linalg.norm(hx + self.shift * x)
+        res = float(np.sqrt(np.mean(np.abs(c) ** 2)) / (norm if norm else 1.0))
         if not res <= SOLVE_RTOL:
             raise SolveError(f"linear solve residual ||Sx - b||/||b|| = {res:.2e} > {SOLVE_RTOL:g} "
                              f"({self.ksp.getType()}/{self.ksp.getPC().getType()}): the PETSc options replace the "
                              f"direct LU by an inexact solve; remove them (or tighten -ksp_rtol)")
-        return x, hx
+        return x, rhs - self.shift * x
 
     def destroy(self):
         for obj in (self.ksp, getattr(self, "factored", None), self.A, getattr(self, "x", None), getattr(self, "b", None)):

@@ -36,8 +36,9 @@ def _contact(k2a, **contact):
 
 def test_memory_estimate_matches_measured_peaks():
     """Measured peak RSS per rank (complex, 2 ranks, no contact, `/usr/bin/time` of the CLI run):
-    0.36 GB (n_front 256), 1.26 GB (384); the estimate must cover them, overstating by at most 25 %."""
-    for n_front, measured in ((256, 0.36e9), (384, 1.26e9)):
+    0.447 GB (n_front 256), 1.348 GB (384), numba loaded by the dynamic remainder; the estimate must cover
+    them, overstating by at most 25 %."""
+    for n_front, measured in ((256, 0.447e9), (384, 1.348e9)):
         case = build_case(1.0, 1.0, mesh={"n_front": n_front})
         est = memory.estimate(case, meshmod.build(case), ranks=2)["per_rank"]
         assert measured <= est <= 1.25 * measured, (n_front, est)
@@ -56,9 +57,9 @@ def test_memory_estimate_matches_measured_peaks_of_the_default_family():
 
 def test_memory_estimate_covers_a_contact_run():
     """tests/cases/penny_friction_constant.yaml (n_front 128, 16 harmonics, complex), measured peak RSS per rank:
-    0.334 GB on 1 rank, 0.288 GB on 2 (LU in place); covered, overstated by at most 30 %."""
+    0.322 GB on 1 rank, 0.277 GB on 2 (LU in place); covered, overstated by at most 30 %."""
     case = casemod.validate(yaml.safe_load((REPO_ROOT / "tests" / "cases" / "penny_friction_constant.yaml").read_text()))
-    for ranks, measured in ((1, 0.334e9), (2, 0.288e9)):
+    for ranks, measured in ((1, 0.322e9), (2, 0.277e9)):
         est = memory.estimate(case, meshmod.build(case), ranks=ranks)["per_rank"]
         assert measured <= est <= 1.3 * measured, (ranks, est)
 
@@ -80,7 +81,8 @@ def test_memory_contact_harmonics_and_refusal_text():
 
 @pytest.mark.parametrize("ranks, units", [(1, 3.0), (2, 3.75), (4, 3.75)])
 def test_estimate_structure_and_model_without_contact(ranks, units):
-    """No contact, complex build: one harmonic, one group of every rank, and per rank BASE + the rows
+    """No contact, complex build: one harmonic, one group of every rank, and per rank BASE_WEIGHTED (k2a > 0:
+    numba loaded for the dynamic remainder) + the rows
     block (1 unit), the matrix factorised in place (1), the temporaries (1) and ScaLAPACK's working
     memory on several ranks (¾)."""
     case = build_case(1.0, 1.0, mesh={"n_front": 64})
@@ -89,7 +91,7 @@ def test_estimate_structure_and_model_without_contact(ranks, units):
     assert set(est) == KEYS
     assert est["unknowns"] == 2 * mesh.n
     assert (est["harmonics"], est["harmonics_per_group"], est["groups"], est["ranks_per_group"]) == (1, 1, 1, ranks)
-    assert est["per_rank"] == pytest.approx(memory.BASE + units * _unit(mesh, ranks), rel=MODEL_TOL)
+    assert est["per_rank"] == pytest.approx(memory.BASE_WEIGHTED + units * _unit(mesh, ranks), rel=MODEL_TOL)
 
 
 @pytest.mark.parametrize("k2a, min_ppw", [(0.0, 10.0), (0.5, 10.0), (0.5, 4.0), (1.0, 10.0), (4.0, 10.0),

@@ -62,8 +62,9 @@ def test_lu_residual_far_below_the_threshold(st, k2a, shifted):
     s = _system(st, k2a, shift)
     b = _rhs(st.mesh.n)
     x, hx = s.solve_checked(b)
-    res = np.linalg.norm(hx + shift * x - b) / np.linalg.norm(b)
+    res = np.linalg.norm(s.multiply(x) + shift * x - b) / np.linalg.norm(b)     # the true residual
     assert res < LU_RESIDUAL < SOLVE_RTOL, res
+    assert np.linalg.norm(hx - s.multiply(x)) / np.linalg.norm(b) < LU_RESIDUAL   # H x = b − s x, checked
     zero_x, _ = s.solve_checked(np.zeros_like(b))          # a zero right-hand side: no division by zero
     assert not np.any(zero_x)
     s.destroy()
@@ -79,6 +80,12 @@ def test_inexact_solve_is_a_one_line_solve_error(st, options):
     assert msg.split(" = ")[1].split(" > ")[1].startswith("1e-09 (gmres/jacobi)"), msg
     measured = float(msg.split(" = ")[1].split(" > ")[0])
     assert SOLVE_RTOL < measured < 1e-1, measured
+    b = _rhs(st.mesh.n)
+    x = s.solve(b)                                   # the probes' estimate against the true residual
+    true = np.linalg.norm(s.multiply(x) - b) / np.linalg.norm(b)
+    w, wh = s._probes()
+    est = np.sqrt(np.mean(np.abs(wh @ x - w.conj() @ b) ** 2)) / np.linalg.norm(b)
+    assert 0.1 * true < est < 10 * true, (est, true)
     s.destroy()
 
 
