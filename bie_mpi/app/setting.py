@@ -21,7 +21,9 @@ from ..solvers.harmonics import HarmonicSet
 class Setting:
     """What both paths share: material, mesh, front stations and static references (every rank)."""
 
-    def __init__(self, case):
+    def __init__(self, case, static_cache=None):
+        """static_cache: a dict of static rows kept by the caller across Settings of the same mesh (a sweep
+        worker's tasks: app.sweep.tasks.StaticRows); by default a contact case's own, freed once assembled."""
         self.case = case
         self.mat = Material.from_case(case["material"])
         self.a, self.b = case["crack"]["a"], case["crack"]["b"]
@@ -42,7 +44,8 @@ class Setting:
         self.order = np.argsort(self.stations.beta)
         self.beta = self.stations.beta[self.order]
         self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
-        self.static_cache = {} if case["contact"] is not None else None
+        self.kept_static = static_cache is not None
+        self.static_cache = static_cache if self.kept_static else ({} if case["contact"] is not None else None)
         self.coarse = self._coarse_setting()
 
     def _basis(self):
@@ -64,8 +67,8 @@ class Setting:
                                     f"the coarse mesh: {exc}") from None
 
     def release_static(self):
-        """Free the shared static rows once every harmonic is assembled."""
-        if self.static_cache:
+        """Free the shared static rows once every harmonic is assembled (unless the caller keeps them)."""
+        if self.static_cache and not self.kept_static:
             self.static_cache.clear()
 
     def contact_set(self, comm, free=False, log=None):

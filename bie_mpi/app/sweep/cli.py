@@ -2,7 +2,8 @@
 
 The spec's keys: app.sweep.spec (and jobs/seed_figs.yaml).
 
-Commands: `list SPEC [--dry-run | --count]`, `task SPEC ID` (under mpirun),
+Commands: `list SPEC [--dry-run | --count]`, `task SPEC IDS` (under mpirun: one task, or a worker that
+runs several, e.g. 0-9,12, in one MPI start-up, each between `MARK start`/`MARK end RC` lines),
 `run SPEC [--jobs N] [--ranks R] [--tasks IDS]` (local runner), `merge SPEC OUT.h5`.
 """
 import argparse
@@ -14,6 +15,10 @@ from .estimate import estimate
 from .merge import merge
 from .runner import parse_ids, run_all
 from .spec import FRICTION_KEY, SweepError, check_spec, spec_case
+
+# The line a worker prints (rank 0) before and after each task: `MARK <id> start`, `MARK <id> end <rc>`
+# (the runner cuts the worker's output into the tasks' logs at these lines and counts the tasks done).
+MARK = "@bie_mpi.sweep.task"
 from .status import task_state
 
 
@@ -34,9 +39,10 @@ def _parser():
     a.add_argument("spec")
     a.add_argument("--dry-run", action="store_true")
     a.add_argument("--count", action="store_true", help="print only the number of tasks (for sbatch --array)")
-    a = sub.add_parser("task", help="run one task (under mpirun); skipped when its file is up to date")
+    a = sub.add_parser("task", help="run tasks (under mpirun), e.g. 7 or 0-9,12; each skipped when its file "
+                                    "is up to date")
     a.add_argument("spec")
-    a.add_argument("id", type=int)
+    a.add_argument("ids")
     a.add_argument("--force", action="store_true", help="recompute even when the file is up to date")
     a = sub.add_parser("run", help="local runner: every task not up to date (missing, stale, unreadable)")
     a.add_argument("spec")
@@ -75,23 +81,50 @@ def _list(args, spec, base, folder, todo):
     return 0
 
 
+def task_ids(text, n):
+    """The ids of `task`: numbers and ranges (e.g. 0-9,12), each in 0..n−1 (SweepError otherwise)."""
+    ids = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        try:
+            ids.extend(range(int(lo), int(hi or lo) + 1))
+        except ValueError:
+            raise SweepError(f"task {text!r}: must be ids and ranges, e.g. 7 or 0-9,12") from None
+    bad = [i for i in ids if not 0 <= i < n]
+    if bad or not ids:
+        raise SweepError(f"task {bad[0] if bad else text}: must be in 0..{n - 1}")
+    return ids
+
+
 def _task(args, spec, base, folder, todo, comm):
+    """Run the tasks in order in this MPI job; 0 when all succeeded, 1 when one failed (the others still
+    run), 128 + signal when stopped. The static rows of a mesh are kept from task to task (StaticRows)."""
+    from .tasks import StaticRows
+    ids = task_ids(args.ids, len(todo))
+    signals.install_signal_handlers()
+    static, failed = StaticRows(), 0
+    for task_id in ids:
+        if comm.rank == 0:
+            print(f"{MARK} {task_id} start", flush=True)
+        rc = _one_task(args, spec, base, folder, task_id, comm, static)
+        if comm.rank == 0:
+            print(f"{MARK} {task_id} end {rc}", flush=True)
+        failed = failed or rc
+    return 1 if failed else 0
+
+
+def _one_task(args, spec, base, folder, task_id, comm, static):
     from ...results.writer import OutputError
     from ...solvers.dense import SolveError
     from .tasks import run_task
-    if not 0 <= args.id < len(todo):
-        if comm.rank == 0:
-            _error(f"task {args.id}: must be in 0..{len(todo) - 1}")
-        return 2
-    signals.install_signal_handlers()
     try:
-        run_task(spec, base, folder, args.id, comm, force=args.force)
+        run_task(spec, base, folder, task_id, comm, force=args.force, static=static)
     except signals.Interrupted as exc:  # the temporary file is gone (writer) and the claim released (run_task)
         if comm.rank == 0:
-            _error(f"task {args.id}: stopped by {exc}; no partial task file")
+            _error(f"task {task_id}: stopped by {exc}; no partial task file")
         if comm.size > 1:
             comm.Abort(exc.exit_status)
-        return exc.exit_status
+        sys.exit(exc.exit_status)
     except (OutputError, SolveError) as exc:  # raised on every rank alike
         if comm.rank == 0:
             _error(exc)
@@ -100,7 +133,7 @@ def _task(args, spec, base, folder, todo, comm):
         print(f"bie_mpi.sweep: error on rank {comm.rank}: {type(exc).__name__}: {exc}", file=sys.stderr, flush=True)
         if comm.size > 1:
             comm.Abort(1)
-        return 1
+        sys.exit(1)
     return 0
 
 
@@ -113,19 +146,29 @@ def _checked(args):
     verdict = check_spec(args.spec) if comm is None or comm.rank == 0 else None
     if comm is not None:
         verdict = comm.bcast(verdict, root=0)
-        _start_petsc(args, verdict)
+        verdict = _start_petsc(args, verdict)
     return comm, verdict
 
 
 def _start_petsc(args, verdict):
-    """PETSc initialised with the task's case's petsc_options (as the CLI does for a case file)."""
+    """PETSc initialised with the tasks' petsc_options (as the CLI does for a case file): one set for
+    all the tasks of a worker (the runner groups tasks by their options). Returns the verdict, or a
+    refusal when the tasks' options differ."""
     import petsc4py
     options = []
-    if not isinstance(verdict, str) and 0 <= args.id < len(verdict[3]):
+    if not isinstance(verdict, str):
         spec, base, _, todo = verdict
         first = next((f for f in spec[FRICTION_KEY] if f is not None), None)
-        options = shlex.split(spec_case(spec, base, todo[args.id][1], first)["petsc_options"])
+        try:
+            ids = task_ids(args.ids, len(todo))
+        except SweepError:
+            ids = []                    # refused in _task, on every rank
+        sets = {spec_case(spec, base, todo[i][1], first)["petsc_options"] for i in ids}
+        if len(sets) > 1:
+            return f"task {args.ids}: these tasks have different petsc_options; run them apart"
+        options = shlex.split(next(iter(sets), ""))
     petsc4py.init([sys.argv[0]] + options)
+    return verdict
 
 
 def main(argv=None):
@@ -146,7 +189,8 @@ def main(argv=None):
         if args.cmd == "merge":
             print(f"bie_mpi.sweep: wrote {merge(spec, base, folder, args.out, overwrite=args.overwrite)}")
             return 0
+        return _task(args, spec, base, folder, todo, comm)
     except SweepError as exc:
-        _error(exc)
+        if comm is None or comm.rank == 0:
+            _error(exc)
         return 2
-    return _task(args, spec, base, folder, todo, comm)

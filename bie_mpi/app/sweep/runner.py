@@ -1,23 +1,31 @@
-"""The local runner: every task not `done` as `mpirun -n R python -m bie_mpi.sweep task`, N at a time.
+"""The local runner: every task not `done`, run by workers `mpirun -n R python -m bie_mpi.sweep task SPEC IDS`,
+N workers at a time, each over its share of the tasks in one MPI start-up (app.sweep.cli: the worker
+keeps a mesh's static rows from task to task).
 
-Each task's output (stdout and stderr of its mpirun) goes to a log file next to its task file
-(`<task name>.log`); a failed task prints its own last `bie_mpi` line. SIGTERM / SIGINT to the
-runner stops its running tasks too (each is its own process group: mpirun and its ranks), then the
-runner exits with 128 + signal.
+Each task's output (the worker's lines between its `MARK start` and `MARK end` lines) goes to a log file
+next to its task file (`<task name>.log`); a failed task prints its own last `bie_mpi` line. A worker
+that dies takes only its running task with it: the tasks it had not started go to a new worker.
+SIGTERM / SIGINT to the runner stops its workers too (each is its own process group: mpirun and its
+ranks), then the runner exits with 128 + signal.
 """
 import os
+import queue
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 from ...runtime import signals
-from .estimate import task_seconds
-from .spec import FRICTION_KEY, SweepError, label, task_name, task_path, tasks
+from .estimate import START, task_seconds
+from .spec import FRICTION_KEY, SweepError, label, spec_case, task_name, task_path, tasks
 from .status import DONE, task_state
 
-# Seconds a stopped task's process group gets after SIGTERM before SIGKILL.
+# Seconds a stopped worker's process group gets after SIGTERM before SIGKILL.
 STOP_GRACE = 5.0
+# The worker's line before and after each task (app.sweep.cli.MARK; not imported: that module's
+# imports are the runner's too, and the runner must not load PETSc or MPI).
+MARK = "@bie_mpi.sweep.task"
 
 
 def _summary(spec, folder, params):
@@ -42,49 +50,92 @@ def _eta(done_est, done_wall, todo_est, running, jobs):
     if done_est <= 0:
         return None
     rate = done_wall / done_est
-    return rate * (todo_est + sum(j["estimate"] for j in running) / 2) / jobs
+    return rate * (todo_est + running / 2) / jobs
 
 
-def _launch(spec_path, spec, folder, task_id, params, ranks, force):
-    mpirun = os.environ.get("BIE_MPIRUN", "mpirun")
-    cmd = [mpirun, "-n", str(ranks), sys.executable, "-m", "bie_mpi.sweep", "task", spec_path, str(task_id)]
-    if force:
-        cmd.append("--force")
-    log_path = os.path.join(folder, spec["output"], task_name(params, spec) + ".log")
-    os.makedirs(os.path.dirname(log_path), exist_ok=True)
-    log = open(log_path, "w")
-    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, text=True, start_new_session=True)
-    return {"id": task_id, "params": params, "proc": proc, "log": log, "log_path": log_path,
-            "start": time.perf_counter()}
+def _chunks(spec, base, todo, jobs):
+    """The workers' shares: the tasks grouped by their petsc_options (a worker starts PETSc once), each
+    group dealt round-robin to at most `jobs` workers, in task order within a worker."""
+    first = next((f for f in spec[FRICTION_KEY] if f is not None), None)
+    groups = {}
+    for t, p in todo:
+        groups.setdefault(spec_case(spec, base, p, first)["petsc_options"], []).append((t, p))
+    return [c for g in groups.values() for c in (g[i::jobs] for i in range(min(jobs, len(g)))) if c]
 
 
-def _finished(job, spec, folder):
-    """One line for a task that ended: its own wall time and, when done, its SIFs and iterations."""
-    job["log"].close()
-    job["wall"] = time.perf_counter() - job["start"]
-    if job["proc"].returncode:
-        with open(job["log_path"]) as fh:
-            lines = [x.strip() for x in fh if x.strip() and not x.startswith("---")]
-        ours = [x for x in lines if x.startswith("bie_mpi")]
-        return (f"task {job['id']} failed (exit {job['proc'].returncode}, {job['wall']:.1f} s): "
-                f"{(ours or lines or [''])[-1]} [log {job['log_path']}]")
-    return f"task {job['id']} done in {job['wall']:.1f} s: {_summary(spec, folder, job['params'])}"
+class Worker:
+    """One `sweep task SPEC IDS` process group; a thread feeds its output lines to the runner's queue."""
+
+    def __init__(self, spec_path, spec, folder, chunk, ranks, force, events):
+        self.spec, self.folder, self.chunk = spec, folder, list(chunk)
+        self.params = dict(chunk)
+        self.left = [t for t, _ in chunk]                 # not yet ended
+        self.current, self.log, self.pending, self.last_rc = None, None, [], None
+        mpirun = os.environ.get("BIE_MPIRUN", "mpirun")
+        ids = ",".join(str(t) for t in self.left)
+        cmd = [mpirun, "-n", str(ranks), sys.executable, "-m", "bie_mpi.sweep", "task", spec_path, ids]
+        if force:
+            cmd.append("--force")
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                     start_new_session=True, bufsize=1)
+        threading.Thread(target=self._read, args=(events,), daemon=True).start()
+
+    def _read(self, events):
+        for line in self.proc.stdout:
+            events.put((self, line))
+        events.put((self, None))
+
+    def log_path(self, task_id):
+        return os.path.join(self.folder, self.spec["output"], task_name(self.params[task_id], self.spec) + ".log")
+
+    def start(self, task_id):
+        """The task's log opened (with the worker's lines since the last task); its clock started."""
+        path = self.log_path(task_id)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        self.current, self.log, self.t0 = task_id, open(path, "w"), time.perf_counter()
+        self.log.writelines(self.pending)
+        self.pending = []
+        self.log.flush()
+
+    def write(self, line):
+        if self.log:
+            self.log.write(line)
+            self.log.flush()
+        else:
+            self.pending.append(line)
+
+    def end(self):
+        """(task id, wall seconds) of the task that ended; its log closed (with any lines still pending)."""
+        task_id, wall = self.current, time.perf_counter() - self.t0
+        self.log.writelines(self.pending)
+        self.pending = []
+        self.log.close()
+        self.current, self.log = None, None
+        self.left.remove(task_id)
+        return task_id, wall
 
 
-def _stop(running):
-    """SIGTERM to every running task's process group, SIGKILL after STOP_GRACE."""
-    for job in running:
+def _failure(task_id, rc, wall, log_path):
+    with open(log_path) as fh:
+        lines = [x.strip() for x in fh if x.strip() and not x.startswith("---")]
+    ours = [x for x in lines if x.startswith("bie_mpi")]
+    return f"task {task_id} failed (exit {rc}, {wall:.1f} s): {(ours or lines or [''])[-1]} [log {log_path}]"
+
+
+def _stop(workers):
+    """SIGTERM to every worker's process group, SIGKILL after STOP_GRACE."""
+    for w in workers:
         try:
-            os.killpg(job["proc"].pid, signal.SIGTERM)
+            os.killpg(w.proc.pid, signal.SIGTERM)
         except ProcessLookupError:
             pass
     deadline = time.monotonic() + STOP_GRACE
-    for job in running:
+    for w in workers:
         try:
-            job["proc"].wait(timeout=max(0.0, deadline - time.monotonic()))
+            w.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
         except subprocess.TimeoutExpired:
-            os.killpg(job["proc"].pid, signal.SIGKILL)
-            job["proc"].wait()
+            os.killpg(w.proc.pid, signal.SIGKILL)
+            w.proc.wait()
 
 
 def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
@@ -93,32 +144,61 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
         raise SweepError(f"--jobs {jobs} --ranks {ranks}: both must be >= 1")
     selected = [(t, p) for t, p in tasks(spec) if only is None or t in only]
     todo = [(t, p) for t, p in selected if force or task_state(spec, base, folder, p)[0] != DONE]
-    est = {t: task_seconds(spec, base, p, ranks) for t, p in todo}
+    # a worker starts once: its tasks after the first do not pay the start-up
+    est = {t: task_seconds(spec, base, p, ranks) - START for t, p in todo}
+    chunks = _chunks(spec, base, todo, jobs)
     print(f"bie_mpi.sweep: {len(selected)} tasks, {len(todo)} to run, {jobs} at a time on {ranks} rank(s); "
-          f"estimate {_clock(sum(est.values()) / jobs)}", flush=True)
-    running, failed, n_done, t0 = [], [], 0, time.perf_counter()
+          f"estimate {_clock((sum(est.values()) + START * len(chunks)) / jobs)}", flush=True)
+    events, workers, failed, n_done, t0 = queue.Queue(), [], [], 0, time.perf_counter()
     done_est = done_wall = 0.0
     signals.install_signal_handlers()
+
+    def finished(task_id, wall, rc, w):
+        nonlocal n_done, done_est, done_wall
+        n_done += 1
+        done_est, done_wall = done_est + est[task_id], done_wall + wall
+        todo_est = sum(est[t] for c in chunks for t, _ in c) + sum(est[t] for x in workers for t in x.left)
+        left = _eta(done_est, done_wall, todo_est, sum(est[x.current] for x in workers if x.current is not None), jobs)
+        line = (_failure(task_id, rc, wall, w.log_path(task_id)) if rc else
+                f"task {task_id} done in {wall:.1f} s: {_summary(spec, folder, w.params[task_id])}")
+        print(f"bie_mpi.sweep: [{n_done}/{len(est)}, {_clock(time.perf_counter() - t0)}"
+              f"{'' if left is None else ', ETA ' + _clock(left)}] {line}", flush=True)
+        if rc:
+            failed.append(task_id)
+
     try:
-        while todo or running:
-            while todo and len(running) < jobs:
-                running.append(_launch(spec_path, spec, folder, *todo.pop(0), ranks, force))
-                running[-1]["estimate"] = est[running[-1]["id"]]
-            time.sleep(0.2)
-            for job in [j for j in running if j["proc"].poll() is not None]:
-                running.remove(job)
-                line = _finished(job, spec, folder)
-                n_done += 1
-                done_est, done_wall = done_est + job["estimate"], done_wall + job["wall"]
-                left = _eta(done_est, done_wall, sum(est[t] for t, _ in todo), running, jobs)
-                print(f"bie_mpi.sweep: [{n_done}/{len(est)}, {_clock(time.perf_counter() - t0)}"
-                      f"{'' if left is None else ', ETA ' + _clock(left)}] {line}", flush=True)
-                if job["proc"].returncode:
-                    failed.append(job["id"])
+        while chunks or workers:
+            while chunks and len(workers) < jobs:
+                workers.append(Worker(spec_path, spec, folder, chunks.pop(0), ranks, force, events))
+            try:
+                w, line = events.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            if line is None:                                   # the worker ended
+                rc = w.proc.wait()
+                workers.remove(w)
+                if w.left:                                     # it died in a task, or before its first
+                    if w.current is None:
+                        w.start(w.left[0])
+                    finished(*w.end(), rc or 1, w)
+                    if w.left:                                 # the tasks it had not started: a new worker
+                        chunks.insert(0, [(t, w.params[t]) for t in w.left])
+                continue
+            mark = line.find(MARK)                             # (mpirun may put a colour reset before it)
+            if mark >= 0:
+                task_id, what, *rc = line[mark:].split()[1:]
+                if what == "start":
+                    w.start(int(task_id))
+                else:
+                    finished(*w.end(), int(rc[0]), w)
+                continue
+            w.write(line)
     except signals.Interrupted as exc:
-        _stop(running)
-        print(f"bie_mpi.sweep: error: stopped by {exc}; {len(running)} running task(s) stopped, "
-              f"{len(todo)} not started", file=sys.stderr, flush=True)
+        _stop(workers)
+        running = len(workers)
+        not_started = sum(len(w.left) for w in workers) - running + sum(len(c) for c in chunks)
+        print(f"bie_mpi.sweep: error: stopped by {exc}; {running} running task(s) stopped, "
+              f"{not_started} not started", file=sys.stderr, flush=True)
         return exc.exit_status
     return 1 if failed else 0
 

@@ -21,6 +21,24 @@ from .spec import FRICTION_KEY, label, spec_case, task_path, tasks
 from .status import DONE, task_state
 
 
+class StaticRows:
+    """The static rows of the last mesh a worker assembled, kept for its next task on the same mesh: the
+    tasks of a sweep along k2a share the mesh, so its static part (bem.operator, static_cache) is
+    computed once per worker, not once per task (+½ unit of memory per rank between tasks)."""
+
+    SECTIONS = ("material", "crack", "mesh", "solver")
+
+    def __init__(self):
+        self.key, self.rows = None, {}
+
+    def for_case(self, case):
+        """The cache dict of this case's mesh (a fresh one, the old freed, when the mesh changed)."""
+        key = config.dump({s: case[s] for s in self.SECTIONS})
+        if key != self.key:
+            self.key, self.rows = key, {}
+        return self.rows
+
+
 def _factorised(st, frictions, comm):
     """(TimeGrid or None, HarmonicSet or None): the systems every friction value of the task shares.
     A two-mesh no-contact task (mesh.richardson_n_front, no contact only) is one case run: None, None."""
@@ -52,9 +70,10 @@ def _task_groups(res, f, case_f, seconds):
     return groups, conv["iterations"]
 
 
-def run_task(spec, base, folder, task_id, comm, force=False):
+def run_task(spec, base, folder, task_id, comm, force=False, static=None):
     """Solve one task (every friction value, shared factorisations) and write its file on rank 0;
-    skipped when its file already holds what the spec asks (app.sweep.status), unless `force`."""
+    skipped when its file already holds what the spec asks (app.sweep.status), unless `force`.
+    static: a StaticRows kept across the tasks of one worker (None: the task's own)."""
     params = dict(tasks(spec)[task_id][1])
     path = task_path(spec, folder, params)
     state, why = task_state(spec, base, folder, params) if comm.rank == 0 else (None, None)
@@ -70,19 +89,19 @@ def run_task(spec, base, folder, task_id, comm, force=False):
     if comm.bcast(claimed, root=0):
         raise writer.OutputError(f"task {task_id}: {claimed}")
     try:
-        _compute(spec, base, task_id, params, path, comm)
+        _compute(spec, base, task_id, params, path, comm, static)
     finally:
         if comm.rank == 0:
             writer.release(path)
     return path
 
 
-def _compute(spec, base, task_id, params, path, comm):
+def _compute(spec, base, task_id, params, path, comm, static=None):
     """Solve every friction value of one task on shared factorisations; rank 0 writes the task file."""
     frictions = spec[FRICTION_KEY]
     first = next((f for f in frictions if f is not None), None)
     case = spec_case(spec, base, params, first)
-    st = Setting(case)
+    st = Setting(case, static_cache=None if static is None or case["contact"] is None else static.for_case(case))
     t0 = time.perf_counter()
     grid, hset = _factorised(st, frictions, comm)
     setup = time.perf_counter() - t0
