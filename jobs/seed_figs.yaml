@@ -12,5 +12,8 @@ vary:
   mesh.element: [constant]         # friction: the first version's family until harmonics are resolved per harmonic (README)
   mesh.n_front: [176]              # the coarsest a/b = 2 mesh with a 4-ring band: SIF error <= 0.6 % for k2a <= 3 (docs/performance.md)
 friction: [null, 0.02, 0.3]
-contact: {normal_pressure: 1.0}  # q_n [Pa]; with tau = 1 Pa (the base case) g = k_tau q_n / tau = k_tau
+# q_n [Pa]; with tau = 1 Pa (the base case) g = k_tau q_n / tau = k_tau. tol 1e-6 (the case default is
+# 1e-8): max|K|/K_st moves by <= 1.1e-7 relative on this sweep's mesh (6 tasks, k2a 0.2-5, both
+# shapes; docs/performance.md, "The seed sweep"), 4 orders below its error bars, for a third fewer iterations.
+contact: {normal_pressure: 1.0, tol: 1.0e-6}
 output: ../results/seed_figs

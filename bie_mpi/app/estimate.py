@@ -44,13 +44,10 @@ def recorded(sif_attrs):
 
 
 def _loops(st, grid, hset, strengths, comm):
-    """(R, converged) of every friction strength on one set of harmonics (rank 0; None elsewhere)."""
-    c = st.case["contact"]
-    out = []
-    for g in strengths:
-        state = friction.solve(hset, grid, st.n, g, c, comm, lambda m: None)
-        out.append((peak(st, grid, state), bool(state["converged"])) if comm.rank == 0 else None)
-    return out
+    """(R, converged) of every friction strength on one set of harmonics, the loops in lockstep
+    (friction.solve_many; rank 0; None elsewhere)."""
+    states = friction.solve_many(hset, grid, st.n, strengths, st.case["contact"], comm, lambda m: None)
+    return [(peak(st, grid, s), bool(s["converged"])) if comm.rank == 0 else None for s in states]
 
 
 def mesh_divisor(element):

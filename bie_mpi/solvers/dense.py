@@ -209,24 +209,56 @@ class DenseSystem:
         self.x, self.b = A.createVecs()
 
     def solve(self, rhs):
-        """Solve for a complex right-hand side given in full on every rank; full solution on every rank."""
+        """Solve for a complex right-hand side given in full on every rank, (n,), or several at once,
+        (m, n); the full solution(s) on every rank. Several right-hand sides of a direct LU on one rank
+        go through the factor's MatMatSolve together: one pass over the factor for all of them
+        (measured: 2 for 1.1× the time of 1, docs/performance.md, "The projection loop")."""
         rhs = np.asarray(rhs)
-        if self.embed:
-            rhs = np.stack([rhs.real, rhs.imag], axis=-1).reshape(-1)
-        elif not COMPLEX:
-            rhs = rhs.real
+        if rhs.ndim == 2:
+            if rhs.shape[0] > 1 and self.comm.size == 1 and self._direct():
+                return self._mat_solve(rhs)
+            return np.stack([self.solve(r) for r in rhs])
         lo, hi = self.b.getOwnershipRange()
-        self.b.setArray(rhs[lo:hi])
+        self.b.setArray(self._petsc_rhs(rhs)[lo:hi])
         self.ksp.solve(self.b, self.x)
         reason = self.ksp.getConvergedReason()
         if reason < 0:
             raise SolveError(f"PETSc KSP failed to solve (converged reason {reason}, "
                              f"{self.ksp.getType()}/{self.ksp.getPC().getType()}): check the -ksp_* / -pc_* options")
         parts = self.comm.allgather(self.x.getArray().copy())
-        x = np.concatenate(parts)
+        return self._complex(np.concatenate(parts))
+
+    def _direct(self):
+        """The KSP is the LU alone (preonly + lu): its factor may be applied directly."""
+        return self.ksp.getType() == "preonly" and self.ksp.getPC().getType() == "lu"
+
+    def _petsc_rhs(self, rhs):
+        """The complex right-hand side(s) (..., n) as PETSc scalars (real builds: embedded or real part)."""
         if self.embed:
-            x = x[0::2] + 1j * x[1::2]
+            return np.stack([rhs.real, rhs.imag], axis=-1).reshape(rhs.shape[:-1] + (-1,))
+        return rhs if COMPLEX else rhs.real
+
+    def _complex(self, x):
+        """PETSc solution(s) (..., n) back to complex."""
+        if self.embed:
+            x = x[..., 0::2] + 1j * x[..., 1::2]
         return x.astype(complex)
+
+    def _mat_solve(self, rhs):
+        """X = S⁻¹ B for the rows of rhs (m, n) together (one rank: MatMatSolve of the LU factor)."""
+        b = np.asfortranarray(self._petsc_rhs(rhs).T, dtype=PETSc.ScalarType)
+        B = PETSc.Mat().createDense(b.shape, array=b, comm=self.comm)
+        X = PETSc.Mat().createDense(b.shape, comm=self.comm)
+        X.setUp()
+        B.assemble()
+        X.assemble()
+        try:
+            self.ksp.getPC().getFactorMatrix().matSolve(B, X)
+            x = X.getDenseArray().T.copy()
+        finally:
+            B.destroy()
+            X.destroy()
+        return self._complex(x)
 
     def cond1(self):
         """Lower-bound 1-norm condition estimate of the factorised H + s I (collective; 6 solves):
@@ -244,8 +276,8 @@ class DenseSystem:
         return self._probe
 
     def solve_checked(self, rhs):
-        """(x, H x) for a right-hand side given in full on every rank, with the residual checked:
-        SolveError (on every rank alike: the vectors are whole on each) above SOLVE_RTOL.
+        """(x, H x) for right-hand side(s) (n,) or (m, n) given in full on every rank, with the residual
+        checked: SolveError (on every rank alike: the vectors are whole on each) above SOLVE_RTOL.
 
         The residual e = S x − b is measured through PROBES random projections, c_i = (wᵢᴴ S) x − wᵢᴴ b,
         ‖e‖ ≈ (mean |c_i|²)^½ (E|c_i|² = ‖e‖²): O(n) per solve instead of a product with H; H x is then
@@ -253,11 +285,12 @@ class DenseSystem:
         rhs = np.asarray(rhs)
         x = self.solve(rhs)
         w, wh = self._probes()
-        c = wh @ x + self.shift * (w.conj() @ x) - w.conj() @ rhs
-        norm = np.linalg.norm(rhs)
-        res = float(np.sqrt(np.mean(np.abs(c) ** 2)) / (norm if norm else 1.0))
-        if not res <= SOLVE_RTOL:
-            raise SolveError(f"linear solve residual ||Sx - b||/||b|| = {res:.2e} > {SOLVE_RTOL:g} "
+        c = (wh @ x.T + self.shift * (w.conj() @ x.T) - w.conj() @ rhs.T).reshape(PROBES, -1)
+        norm = np.linalg.norm(rhs.reshape(c.shape[1], -1), axis=1)
+        res = np.sqrt(np.mean(np.abs(c) ** 2, axis=0)) / np.where(norm > 0, norm, 1.0)
+        worst = float(np.max(res))
+        if not worst <= SOLVE_RTOL:
+            raise SolveError(f"linear solve residual ||Sx - b||/||b|| = {worst:.2e} > {SOLVE_RTOL:g} "
                              f"({self.ksp.getType()}/{self.ksp.getPC().getType()}): the PETSc options replace the "
                              f"direct LU by an inexact solve; remove them (or tighten -ksp_rtol)")
         return x, rhs - self.shift * x

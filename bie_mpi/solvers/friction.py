@@ -133,50 +133,77 @@ def solve(hset, grid, n_el, g, opts, comm, log):
     A non-finite residual (a diverging iteration) stops the loop at the last finite state, not converged;
     `iterations` counts the finite iterates (0 when the first diverged: the full-stick start, history [inf]).
     """
+    return solve_many(hset, grid, n_el, [g], opts, comm, log)[0]
+
+
+class _Loop:
+    """The Douglas–Rachford/Anderson iterate of one friction strength g (rank 0)."""
+
+    def __init__(self, grid, p_hat, g, opts):
+        self.g, self.grid, self.p_hat = g, grid, p_hat
+        self.z = -grid.to_samples(p_hat)                    # start from full stick: q = −p*
+        self.acc = Anderson(opts["anderson"])
+        self.history, self.best, self.converged = [], np.inf, False
+        # before any finite iterate: no slip, full stick, residual unknown (inf)
+        start = -grid.to_samples(p_hat)
+        self.state = {"du_hat": np.zeros_like(p_hat), "q": start, "y": start.copy(), "history": np.array([np.inf])}
+
+    def rhs(self):
+        """q = P_D(z) and the right-hand sides (K, 2N) of y = J_γA(2q − z)."""
+        self.q = project_disk(self.z, self.g)
+        return (self.grid.to_harmonics(2 * self.q - self.z) + self.p_hat).reshape(len(self.p_hat), -1)
+
+    def update(self, it, du_hat, h_du, opts, log):
+        """One step from the solves' (Δû, H Δû) (K, 2N); True when this loop stops (converged or diverged)."""
+        K, n_el = self.p_hat.shape[:2]
+        y = self.grid.to_samples(h_du.reshape(K, n_el, 2) - self.p_hat)
+        f = y - self.q
+        res = float(np.max(np.linalg.norm(f, axis=-1)) / max(self.g, G_FLOOR))
+        if not np.isfinite(res) or not np.all(np.isfinite(du_hat)):
+            log(f"friction iteration {it:5d}: the iteration diverged (residual {res}); stopped at the last "
+                f"finite state, not converged")
+            return True
+        self.history.append(res)
+        if it % opts["report_every"] == 0 or res < opts["tol"] or it == opts["max_iter"]:
+            log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")
+        self.state = {"du_hat": du_hat.reshape(K, n_el, 2), "q": self.q, "y": y, "history": np.array(self.history)}
+        self.converged = res < opts["tol"]
+        if res > ANDERSON_RESTART * self.best:
+            self.acc.restart()
+        self.best = min(self.best, res)
+        self.z = _mix(self.acc, self.z, f)
+        return self.converged
+
+    def result(self):
+        self.state["converged"] = self.converged
+        self.state["iterations"] = int(np.count_nonzero(np.isfinite(self.state["history"])))  # finite iterates only
+        return self.state
+
+
+def solve_many(hset, grid, n_el, gs, opts, comm, log):
+    """The loop of `solve` for several friction strengths gs on the same factorisations, in lockstep:
+    each iteration solves the right-hand sides of every loop still running together (DenseSystem.solve:
+    one pass over each factor for all of them); a loop that converges or diverges stops, the others go
+    on. Each loop's iterates are those of `solve` alone (to the rounding of the joint back-substitution).
+    Returns on rank 0 the list of `solve`'s dicts, in the order of gs; the log lines name g when several."""
     K = len(grid.orders)
     p_hat = load_hat((K, n_el, 2))
-    state = None
+    loops, active = None, None
     if comm.rank == 0:
-        z = -grid.to_samples(p_hat)                         # start from full stick: q = −p*
-        acc = Anderson(opts["anderson"])
-        history, best = [], np.inf
-        # before any finite iterate: no slip, full stick, residual unknown (inf)
-        state = {"du_hat": np.zeros_like(p_hat), "q": -grid.to_samples(p_hat), "y": -grid.to_samples(p_hat),
-                 "history": np.array([np.inf])}
-    converged = False
+        loops = [_Loop(grid, p_hat, g, opts) for g in gs]
+        active = list(range(len(gs)))
+    say = [log if len(gs) == 1 else (lambda m, g=g: log(f"g = {g:g}: {m}")) for g in gs]
     for it in range(1, opts["max_iter"] + 1):
-        rhs = None
-        if comm.rank == 0:
-            q = project_disk(z, g)
-            rhs = (grid.to_harmonics(2 * q - z) + p_hat).reshape(K, -1)
+        rhs = np.stack([loops[i].rhs() for i in active], axis=1) if comm.rank == 0 else None   # (K, A, 2N)
         du_hat, h_du = hset.apply(rhs)
         stop = None
         if comm.rank == 0:
-            y = grid.to_samples(h_du.reshape(K, n_el, 2) - p_hat)
-            f = y - q
-            res = float(np.max(np.linalg.norm(f, axis=-1)) / max(g, G_FLOOR))
-            if not np.isfinite(res) or not np.all(np.isfinite(du_hat)):
-                log(f"friction iteration {it:5d}: the iteration diverged (residual {res}); stopped at the last "
-                    f"finite state, not converged")
-                stop = True
-            else:
-                history.append(res)
-                if it % opts["report_every"] == 0 or res < opts["tol"] or it == opts["max_iter"]:
-                    log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")
-                state = {"du_hat": du_hat.reshape(K, n_el, 2), "q": q, "y": y, "history": np.array(history)}
-                converged = res < opts["tol"]
-                if res > ANDERSON_RESTART * best:
-                    acc.restart()
-                best = min(best, res)
-                z = _mix(acc, z, f)
-                stop = converged
+            active = [i for n, i in enumerate(active)
+                      if not loops[i].update(it, du_hat[:, n], h_du[:, n], opts, say[i])]
+            stop = not active
         if comm.bcast(stop, root=0):
             break
-    converged = comm.bcast(converged, root=0)
-    if comm.rank == 0:
-        state["converged"] = converged
-        state["iterations"] = int(np.count_nonzero(np.isfinite(state["history"])))  # finite iterates only
-    return state
+    return [lp.result() for lp in loops] if comm.rank == 0 else [None] * len(gs)
 
 
 def energy_balance(grid, areas, state, g):

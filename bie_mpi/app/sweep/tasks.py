@@ -1,7 +1,8 @@
 """One sweep task: every friction value of the spec on one point of `vary`, sharing the operator.
 
 The harmonics are assembled and factorised once (solvers.harmonics.HarmonicSet; H_1 also unshifted
-for the no-contact curve) and the projection loop reruns per kτ; the task file is written atomically.
+for the no-contact curve) and the projection loops of every kτ run in lockstep on them
+(solvers.friction.solve_many); the task file is written atomically.
 """
 import os
 import time
@@ -49,17 +50,29 @@ def _factorised(st, frictions, comm):
     return st.contact_set(comm, free=None in frictions)
 
 
-def _solve_one(st, grid, hset, case_f, comm):
-    """Result groups (rank 0) at one friction value of the task, on the shared factorisations."""
+def _contact_states(st, grid, hset, spec, base, params, frictions, comm):
+    """{friction: (loop state, seconds)} of every contact value of the task, the loops in lockstep on the
+    shared factorisations (friction.solve_many; the seconds are the joint loop's, on rank 0)."""
+    contact = [f for f in frictions if f is not None]
+    if hset is None or grid is None or not contact:
+        return {}
+    gs = [config.friction_strength(spec_case(spec, base, params, f)) for f in contact]
+    t0 = time.perf_counter()
+    states = fr.solve_many(hset, grid, st.n, gs, spec_case(spec, base, params, contact[0])["contact"], comm,
+                           lambda m: None)
+    return {f: (s, time.perf_counter() - t0) for f, s in zip(contact, states)}
+
+
+def _solve_one(st, grid, hset, case_f, state, comm):
+    """Result groups (rank 0) at one friction value of the task, on the shared factorisations (with
+    contact: from its loop's state)."""
     if hset is None:
         return no_contact(st, comm)[0]
     if case_f["contact"] is None:
         du = hset.solve_free(st.operator().load(1.0))
         return no_contact_groups(st, du.reshape(-1, 2)) if comm.rank == 0 else None
     st.case = case_f
-    g = config.friction_strength(case_f)
-    state = fr.solve(hset, grid, st.n, g, case_f["contact"], comm, lambda m: None)
-    return contact_groups(st, grid, state, g) if comm.rank == 0 else None
+    return contact_groups(st, grid, state, config.friction_strength(case_f)) if comm.rank == 0 else None
 
 
 def _task_groups(res, f, case_f, seconds):
@@ -105,13 +118,15 @@ def _compute(spec, base, task_id, params, path, comm, static=None):
     t0 = time.perf_counter()
     grid, hset = _factorised(st, frictions, comm)
     setup = time.perf_counter() - t0
+    loops = _contact_states(st, grid, hset, spec, base, params, frictions, comm)
     groups = {}
     for f in frictions:
         t1 = time.perf_counter()
         case_f = spec_case(spec, base, params, f)
-        res = _solve_one(st, grid, hset, case_f, comm)
+        state, looped = loops.get(f, (None, 0.0))
+        res = _solve_one(st, grid, hset, case_f, state, comm)
         if comm.rank == 0:
-            mine, iterations = _task_groups(res, f, case_f, time.perf_counter() - t1)
+            mine, iterations = _task_groups(res, f, case_f, looped + time.perf_counter() - t1)
             groups.update(mine)
             sif = res["sif"][1]
             log(comm, f"task {task_id} {params} {label(f)}: K_II/K_st(0) = {sif['KII_max_over_static_beta0']:.5f}, "
