@@ -90,31 +90,43 @@ def project_disk(z, g):
 
 
 class Anderson:
-    """Anderson mixing (type II) of a fixed-point map z ↦ z + f(z), memory m (0 = plain iteration)."""
+    """Anderson mixing (type II) of a fixed-point map z ↦ z + f(z), memory m (0 = plain iteration):
+    z ← z + f − Σ_i c_i (Δz_i + Δf_i), c = argmin ‖f − Σ_i c_i Δf_i‖, from the normal equations
+    G c = (Δf_i·f) with the Gram matrix G_ij = Δf_i·Δf_j kept from step to step (one new row per step:
+    O(n m) work instead of an n × m least squares; G solved by the SVD least squares, so a nearly
+    dependent history is cut off, not amplified)."""
 
     def __init__(self, m):
-        self.m, self.dz, self.df = m, [], []
-        self.last = None
+        self.m = m
+        self.restart()
 
     def step(self, z, f):
         if self.m == 0:
             return z + f
         if self.last is not None:
-            self.dz.append(z - self.last[0])
-            self.df.append(f - self.last[1])
+            dz, df = z - self.last[0], f - self.last[1]
+            row = np.array([np.vdot(d, df) for d in self.df] + [np.vdot(df, df)])
+            gram = np.empty((len(row), len(row)))
+            gram[:-1, :-1] = self.gram
+            gram[-1, :] = gram[:, -1] = row
+            self.dz.append(dz)
+            self.df.append(df)
             if len(self.dz) > self.m:
                 self.dz.pop(0)
                 self.df.pop(0)
+                gram = gram[1:, 1:]
+            self.gram = gram
         self.last = (z, f)
         if not self.df:
             return z + f
-        F = np.stack([d.ravel() for d in self.df], axis=1)
-        Z = np.stack([d.ravel() for d in self.dz], axis=1)
-        c = np.linalg.lstsq(F, f.ravel(), rcond=None)[0]
-        return (z.ravel() + f.ravel() - (Z + F) @ c).reshape(z.shape)
+        c = np.linalg.lstsq(self.gram, np.array([np.vdot(d, f) for d in self.df]), rcond=None)[0]
+        out = z + f
+        for ci, dz, df in zip(c, self.dz, self.df):
+            out -= ci * (dz + df)
+        return out
 
     def restart(self):
-        self.dz, self.df, self.last = [], [], None
+        self.dz, self.df, self.gram, self.last = [], [], np.zeros((0, 0)), None
 
 
 def _mix(acc, z, f):
