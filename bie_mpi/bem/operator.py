@@ -5,9 +5,10 @@ component α at collocation point x_p due to a unit Δu_β on element e (seed eq
     H = −∫_{Ω_e} F_αβ(y − x_p) dy,   F = F_static + ΔF,
 with F_static = 1/(4π(1−ν)r³)[(1−2ν)δ_αβ + 3ν r̂_α r̂_β] integrated exactly (Hadamard finite part
 on the element itself, closed-form contour integrals everywhere: singular.static_integrals) and
-the weakly singular remainder ΔF = O(k²/r) (kernels.dynamic_remainder) by quadrature: a polar rule
-on the element itself, a subdivided degree-5 fan rule on near elements (centroid distance below
-near_factor element diameters), the centroid rule elsewhere.
+the weakly singular remainder ΔF = O(k²/r) by quadrature: a polar rule on the element itself, a
+subdivided degree-5 fan rule on near elements (centroid distance below near_factor element
+diameters), the centroid rule elsewhere; the sums are compiled (bem.compiled.dynamic_rule_sums, with
+(dA, dB) from kernels.CoefficientTable, within 6e-12 of kernels.dynamic_remainder's NumPy sums).
 
 Quarter symmetry folds the four images of each column element: H_q[p, j, α, β] = Σ_s σ_β(s) H[p, s(j), α, β]
 with σ from mesh.IMAGE_SIGNS (Δu1 even/even, Δu2 odd/odd).

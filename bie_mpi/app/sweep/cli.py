@@ -10,8 +10,8 @@ import argparse
 import shlex
 import sys
 
-from ...runtime import logs, signals
-from .estimate import estimate
+from ...runtime import faults, logs, signals
+from .estimate import START, estimate
 from .merge import merge
 from .runner import parse_ids, run_all
 from .spec import FRICTION_KEY, SweepError, check_spec, spec_case
@@ -76,8 +76,10 @@ def _list(args, spec, base, folder, todo):
             line += f"  N={n}  ~{mem / 2 ** 30:.2f} GiB/rank  ~{sec:.0f} s on 2 ranks"
         state, why = task_state(spec, base, folder, params)
         print(line + {"done": "  [done]", "missing": ""}.get(state, f"  [{state}: {why}]"))
-    if args.dry_run:
-        print(f"{len(todo)} tasks, ~{total_s / 3600:.2f} h on 2 ranks in all (estimate)")
+    if args.dry_run:   # one worker (`run --jobs 1`) starts once: the other tasks do not pay the start-up
+        total_s -= START * max(0, len(todo) - 1)
+        print(f"{len(todo)} tasks, ~{total_s / 3600:.2f} h on 2 ranks in all (estimate, one worker: "
+              f"each task alone ~{START:.1f} s more)")
     return 0
 
 
@@ -118,6 +120,7 @@ def _one_task(args, spec, base, folder, task_id, comm, static):
     from ...solvers.dense import SolveError
     from .tasks import run_task
     try:
+        faults.inject(comm, stage="task", task=task_id)
         run_task(spec, base, folder, task_id, comm, force=args.force, static=static)
     except signals.Interrupted as exc:  # the temporary file is gone (writer) and the claim released (run_task)
         if comm.rank == 0:

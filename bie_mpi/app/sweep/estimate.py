@@ -18,15 +18,16 @@ from .. import memory
 
 # The rates, fitted (non-negative least squares) to measured tasks of jobs/seed_figs.yaml by
 # benchmarks/sweep_estimate.py --fit (docs/performance.md, "Sweep estimate"):
-# start-up of one task (interpreter, numpy, MPI, PETSc, mesh, output) [s];
-START = 1.9
+# start-up of one task run alone (interpreter, numpy, numba, MPI, PETSc, mesh, the static rows,
+# output) [s]: a sweep worker pays it once for all its tasks (app.sweep.runner);
+START = 2.54
 # assembly per element² of one dynamic harmonic on one rank, and of the static block [s] (the static
 # block is shared by every harmonic at k2a = 0 and cheap beside its loops: fitted 0, kept at the
 # static kernel's share of the dynamic rate measured by the bench, 1/3);
-A_DYNAMIC, A_STATIC = 4.1e-6, 1.4e-6
+A_DYNAMIC, A_STATIC = 9.3e-7, 3.1e-7
 # back-substitution and product per (unknown)² and harmonic per iteration, one rank [s]; rank 0's
 # per-element work per harmonic and iteration (fitted 0: below the solves at these sizes) [s].
-S_SOLVE, C_ELEMENT = 1.07e-8, 0.0
+S_SOLVE, C_ELEMENT = 2.03e-9, 0.0
 # Projection iterations per friction value (the fitted rates absorb the actual mean).
 ITERATIONS = 120
 RANKS = 2

@@ -1,4 +1,5 @@
-"""bie_mpi.app.sweep.spec in process: how a task's case resolves."""
+"""bie_mpi.app.sweep in process: how a task's case resolves, a worker's task ids and its kept static rows."""
+import pytest
 import yaml
 
 from bie_mpi.app.sweep.spec import task_case
@@ -22,3 +23,26 @@ def test_no_contact_curve_on_friction_factorisations_resolves_auto_as_contact():
     # one solver setting: the two resolved cases differ in their contact section only
     core = [{k: v for k, v in c.items() if k != "contact"} for c in (shared, with_friction)]
     assert core[0] == core[1]
+
+
+def test_static_rows_are_kept_per_mesh():
+    """A worker's StaticRows (app.sweep.tasks): the same dict while the mesh stays (k2a and friction may
+    change), a fresh one when the mesh, crack, material or solver section changes."""
+    from bie_mpi.app.sweep.tasks import StaticRows
+    from bie_mpi.config import build_case
+    static = StaticRows()
+    rows = static.for_case(build_case(1.0, 1.0, 0.3))
+    rows["x"] = 1
+    assert static.for_case(build_case(1.0, 3.0, 0.02)) is rows
+    other = static.for_case(build_case(0.5, 1.0, 0.3))
+    assert other is not rows and other == {}
+    assert static.for_case(build_case(0.5, 1.0, 0.3, mesh={"n_front": 64})) is not other
+
+
+def test_task_ids_of_a_worker():
+    from bie_mpi.app.sweep.cli import task_ids
+    from bie_mpi.app.sweep.spec import SweepError
+    assert task_ids("0-2,5", 6) == [0, 1, 2, 5] and task_ids("3", 4) == [3]
+    for text, msg in (("6", "task 6: must be in 0..5"), ("x", "must be ids and ranges"), ("2-1", "must be in 0..5")):
+        with pytest.raises(SweepError, match=msg):
+            task_ids(text, 6)
