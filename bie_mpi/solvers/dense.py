@@ -228,8 +228,7 @@ class DenseSystem:
         parts = self.comm.allgather(self.x.getArray().copy())
         return self._complex(np.concatenate(parts))
 
-    def _direct(self):
-        """The KSP is the LU alone (preonly + lu): its factor may be applied directly."""
+    def _direct(self):  # the KSP is the LU alone (preonly + lu): its factor may be applied directly
         return self.ksp.getType() == "preonly" and self.ksp.getPC().getType() == "lu"
 
     def _petsc_rhs(self, rhs):
@@ -247,9 +246,7 @@ class DenseSystem:
     def _mat_solve(self, rhs):
         """X = S⁻¹ B for the rows of rhs (m, n) together (one rank: MatMatSolve of the LU factor)."""
         b = np.asfortranarray(self._petsc_rhs(rhs).T, dtype=PETSc.ScalarType)
-        B = PETSc.Mat().createDense(b.shape, array=b, comm=self.comm)
-        X = PETSc.Mat().createDense(b.shape, comm=self.comm)
-        X.setUp()
+        B, X = (PETSc.Mat().createDense(b.shape, array=a, comm=self.comm) for a in (b, np.zeros_like(b)))
         B.assemble()
         X.assemble()
         try:

@@ -138,6 +138,30 @@ def _stop(workers):
             w.proc.wait()
 
 
+def _handle(w, line, workers, chunks, finished):
+    """One line of worker w's output (None: it ended): a task's start or end, or a line of its log.
+    A worker that ended with tasks left died in one: that task failed, the rest go to a new worker."""
+    if line is None:
+        rc = w.proc.wait()
+        workers.remove(w)
+        if w.left:
+            if w.current is None:                              # before its first task
+                w.start(w.left[0])
+            finished(*w.end(), rc or 1, w)
+            if w.left:
+                chunks.insert(0, [(t, w.params[t]) for t in w.left])
+        return
+    mark = line.find(MARK)                                     # (mpirun may put a colour reset before it)
+    if mark < 0:
+        w.write(line)
+        return
+    task_id, what, *rc = line[mark:].split()[1:]
+    if what == "start":
+        w.start(int(task_id))
+    else:
+        finished(*w.end(), int(rc[0]), w)
+
+
 def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
     """Run every selected task that is not done (all selected with `force`); 1 when one failed."""
     if jobs < 1 or ranks < 1:
@@ -171,28 +195,9 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
             while chunks and len(workers) < jobs:
                 workers.append(Worker(spec_path, spec, folder, chunks.pop(0), ranks, force, events))
             try:
-                w, line = events.get(timeout=0.2)
+                _handle(*events.get(timeout=0.2), workers, chunks, finished)
             except queue.Empty:
-                continue
-            if line is None:                                   # the worker ended
-                rc = w.proc.wait()
-                workers.remove(w)
-                if w.left:                                     # it died in a task, or before its first
-                    if w.current is None:
-                        w.start(w.left[0])
-                    finished(*w.end(), rc or 1, w)
-                    if w.left:                                 # the tasks it had not started: a new worker
-                        chunks.insert(0, [(t, w.params[t]) for t in w.left])
-                continue
-            mark = line.find(MARK)                             # (mpirun may put a colour reset before it)
-            if mark >= 0:
-                task_id, what, *rc = line[mark:].split()[1:]
-                if what == "start":
-                    w.start(int(task_id))
-                else:
-                    finished(*w.end(), int(rc[0]), w)
-                continue
-            w.write(line)
+                pass
     except signals.Interrupted as exc:
         _stop(workers)
         running = len(workers)
