@@ -194,9 +194,11 @@ class DenseSystem:
         solver = {"scalapack": "scalapack", "aij": "mumps"}.get(self.mat_type, "petsc")
         pc.setFactorSolverType(solver)
         ksp.setFromOptions()
-        # in place where the matrix type factorises itself: ScaLAPACK, or LAPACK on one rank (MUMPS
-        # keeps its own factors; MPIDense has no LU of its own and should say so, not fail otherwise)
-        own_lu = self.mat_type == "scalapack" or (self.mat_type == "dense" and self.comm.size == 1)
+        # in place for LAPACK on one rank (MUMPS keeps its own factors; MPIDense has no LU of its own
+        # and should say so, not fail otherwise). Not for ScaLAPACK: PETSc 3.18's in-place LU there
+        # lowered no measured peak and leaked a matrix-sized buffer per factorisation (a sweep
+        # worker grew by 12 MB a task: docs/performance.md, "Memory model")
+        own_lu = self.mat_type == "dense" and self.comm.size == 1
         if own_lu and ksp.getType() == "preonly" and pc.getType() == "lu" and pc.getFactorSolverType() == solver:
             _factor_in_place(pc)
         if A is not self.A:  # the factorisation lives in the converted copy: free the dense original first

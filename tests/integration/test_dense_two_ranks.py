@@ -36,6 +36,20 @@ _TWO_RANKS = textwrap.dedent(
         for line in comm.gather(msg) or []:
             print(line)
         sys.exit(0)
+    if sys.argv[1] == "repeat":   # many factorisations of one size (a sweep worker's tasks): no growth
+        import resource
+        n_el = 400
+        g = rng.standard_normal((2 * n_el, 2 * n_el)) + 4 * n_el * np.eye(2 * n_el) + 0j
+        peaks = []
+        for _ in range(8):
+            s = DenseSystem(comm, n_el, dof, lambda lo, hi: g[dof * lo:dof * hi], real_problem=False, shift=1j)
+            s.factor()
+            s.solve(np.ones(2 * n_el))
+            s.destroy()
+            peaks.append(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024)
+        for line in comm.gather(f"GROWTH {peaks[-1] - peaks[1]} {16 * (2 * n_el) ** 2 // comm.size}") or []:
+            print(line)
+        sys.exit(0)
     for shift in (0.0, 0.5 + 2j):
         s = DenseSystem(comm, n_el, dof, lambda lo, hi: h[dof * lo:dof * hi], real_problem=False, shift=shift)
         assert s.A.getType() == "scalapack"
@@ -45,7 +59,7 @@ _TWO_RANKS = textwrap.dedent(
         block = 64 // per * dof                                       # complex rows per 64 PETSc rows
         assert np.array_equal(s.rows, [i for i in range(n) if (i // block) % comm.size == comm.rank])
         s.factor()
-        assert s.factored.handle == s.ksp.getPC().getFactorMatrix().handle
+        assert s.factored.handle != s.ksp.getPC().getFactorMatrix().handle   # ScaLAPACK: the PC's own factor
         b = np.arange(n) + 1j
         x = s.solve(b)
         S = h + shift * np.eye(n)
@@ -66,6 +80,15 @@ _TWO_RANKS = textwrap.dedent(
 def test_two_ranks_assemble_in_the_scalapack_layout(tmp_path, scalar):
     res = run_script_or_skip(tmp_path, _TWO_RANKS, ["check"], scalar=scalar)
     assert sorted(l for l in res.stdout.splitlines() if l.startswith("OK")) == ["OK 0", "OK 1"]
+
+
+@pytest.mark.mpi
+def test_repeated_factorisations_do_not_grow_the_memory(tmp_path):
+    """Six more factorisations after two of a 800-unknown system on ScaLAPACK: the peak RSS per rank grows
+    by less than one matrix share (the in-place LU leaked one per factorisation: 6 shares)."""
+    res = run_script_or_skip(tmp_path, _TWO_RANKS, ["repeat"])
+    growth = [l.split()[1:] for l in res.stdout.splitlines() if l.startswith("GROWTH")]
+    assert len(growth) == 2 and all(int(g) < int(share) for g, share in growth), growth
 
 
 @pytest.mark.mpi
