@@ -72,7 +72,7 @@ class Worker:
         self.left = [t for t, _ in chunk]                 # not yet ended
         self.current, self.log, self.pending, self.last_rc = None, None, [], None
         mpirun = os.environ.get("BIE_MPIRUN", "mpirun")
-        ids = ",".join(str(t) for t in self.left)
+        ids = _ranges(self.left)
         cmd = [mpirun, "-n", str(ranks), sys.executable, "-m", "bie_mpi.sweep", "task", spec_path, ids]
         if force:
             cmd.append("--force")
@@ -113,6 +113,16 @@ class Worker:
         self.current, self.log = None, None
         self.left.remove(task_id)
         return task_id, wall
+
+
+def _ranges(ids):
+    """Task ids as `sweep task` takes them, runs of consecutive ids as ranges: [0, 1, 2, 5] → "0-2,5"."""
+    parts, start = [], 0
+    for i in range(1, len(ids) + 1):
+        if i == len(ids) or ids[i] != ids[i - 1] + 1:
+            parts.append(str(ids[start]) if i - 1 == start else f"{ids[start]}-{ids[i - 1]}")
+            start = i
+    return ",".join(parts)
 
 
 def _failure(task_id, rc, wall, log_path):

@@ -46,3 +46,11 @@ def test_task_ids_of_a_worker():
     for text, msg in (("6", "task 6: must be in 0..5"), ("x", "must be ids and ranges"), ("2-1", "must be in 0..5")):
         with pytest.raises(SweepError, match=msg):
             task_ids(text, 6)
+
+
+def test_worker_ids_as_ranges_round_trip():
+    from bie_mpi.app.sweep.cli import task_ids
+    from bie_mpi.app.sweep.runner import _ranges
+    for ids in ([0], [0, 1, 2, 5], [3, 5, 7], list(range(122)), [0, 2, 3, 4, 9, 10]):
+        assert task_ids(_ranges(ids), 200) == ids
+    assert _ranges([0, 1, 2, 5, 7, 8]) == "0-2,5,7-8"
