@@ -30,6 +30,11 @@ from .. import config
 from ..bem.basis import points_per_element
 from ..solvers.friction import odd_orders
 
+# Per harmonic after a group's first, with contact: what a rank holds beyond the rows and the factor
+# [units]. Measured, not yet explained: a seed-sweep task (16 harmonics, 8 per rank) grew by 2.7
+# units per harmonic where the rows and the in-place factor make 2, and 0 beyond them when the same
+# systems were built outside HarmonicSet (docs/performance.md, "Memory model").
+HARMONIC_EXTRA = 0.7
 # The static rows shared by the harmonics of a contact run while they are assembled (real: ½ unit).
 STATIC_SHARE = 0.5
 # Several ranks: ScaLAPACK's working memory during the LU and the condition estimate's |H| [units]:
@@ -111,7 +116,8 @@ def _estimate(case, mesh, ranks, complex_build, free_system):
         blocks = min(k_g, 1) if real_problem else k_g
         static = STATIC_SHARE if (contact and k_g > 1 and not real_problem) else 0.0
         free = c if (free_system and contact and shifted_complex and color == 0) else 0.0
-        units = (blocks + k_g * c + free + 1.0 + (SCALAPACK_WORK if p > 1 else 0.0) + static) if k_g else 0.0
+        extra = HARMONIC_EXTRA * (k_g - 1) if contact and k_g > 1 else 0.0
+        units = (blocks + k_g * c + free + 1.0 + (SCALAPACK_WORK if p > 1 else 0.0) + static + extra) if k_g else 0.0
         if unit * units > worst:
             worst, worst_kg, worst_p = unit * units, k_g, p
     compiled = case["mesh"]["element"] != "constant" or case["load"]["k2a"] > 0

@@ -121,7 +121,8 @@ class Operator:
         return f
 
     def _table(self):
-        """(dA, dB)(k2·r) for every separation on the crack (kernels.CoefficientTable), built on first use."""
+        """(dA, dB)(k2·r) for every separation on the crack (kernels.CoefficientTable), built on first use;
+        the √-weighted families' element rules and rays use it too (bem.weighted_operator)."""
         if self._coefficient_table is None:
             r_max = 2.0 * np.sqrt(1.0 + self.mesh.aspect ** 2) + 1.0
             self._coefficient_table = kernels.CoefficientTable(self.k2a, self.gamma, r_max, method=self.kernel,

@@ -104,7 +104,6 @@ class WeightedOperator(Operator):
         self.basis = basis if isinstance(basis, Basis) else Basis(mesh, basis)
         self.m = self.basis.m
         self.points = self.basis.points.reshape(-1, 2)
-        self._coefficient_table = None
 
     @property
     def n(self):
@@ -177,14 +176,6 @@ class WeightedOperator(Operator):
         """(point, element) pairs closer than factor × the element's diameter (its own element always)."""
         dist = np.linalg.norm(cols.centroids[None, :, :] - x[:, None, :], axis=2)
         return np.nonzero(dist < max(factor, 0.5) * cols.diam[None, :])
-
-    def _table(self):
-        """The table of (dA, dB) for the element rules and the rays (kernels.CoefficientTable), built on first use."""
-        if self._coefficient_table is None:
-            r_max = 2.0 * np.sqrt(1.0 + self.mesh.aspect ** 2) + 1.0
-            self._coefficient_table = kernels.CoefficientTable(self.k2a, self.gamma, r_max, method=self.kernel,
-                                                               n_terms=self.n_terms)
-        return self._coefficient_table
 
     def load(self, tau=1.0):
         """Uniform face traction τ along x1 at every collocation point: (2n,)."""

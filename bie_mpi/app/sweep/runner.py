@@ -72,7 +72,7 @@ class Worker:
         self.left = [t for t, _ in chunk]                 # not yet ended
         self.current, self.log, self.pending, self.last_rc = None, None, [], None
         mpirun = os.environ.get("BIE_MPIRUN", "mpirun")
-        ids = _ranges(self.left)
+        ids = id_ranges(self.left)
         cmd = [mpirun, "-n", str(ranks), sys.executable, "-m", "bie_mpi.sweep", "task", spec_path, ids]
         if force:
             cmd.append("--force")
@@ -115,7 +115,7 @@ class Worker:
         return task_id, wall
 
 
-def _ranges(ids):
+def id_ranges(ids):
     """Task ids as `sweep task` takes them, runs of consecutive ids as ranges: [0, 1, 2, 5] → "0-2,5"."""
     parts, start = [], 0
     for i in range(1, len(ids) + 1):

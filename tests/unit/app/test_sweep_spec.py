@@ -50,7 +50,7 @@ def test_task_ids_of_a_worker():
 
 def test_worker_ids_as_ranges_round_trip():
     from bie_mpi.app.sweep.cli import task_ids
-    from bie_mpi.app.sweep.runner import _ranges
+    from bie_mpi.app.sweep.runner import id_ranges
     for ids in ([0], [0, 1, 2, 5], [3, 5, 7], list(range(122)), [0, 2, 3, 4, 9, 10]):
-        assert task_ids(_ranges(ids), 200) == ids
-    assert _ranges([0, 1, 2, 5, 7, 8]) == "0-2,5,7-8"
+        assert task_ids(id_ranges(ids), 200) == ids
+    assert id_ranges([0, 1, 2, 5, 7, 8]) == "0-2,5,7-8"
