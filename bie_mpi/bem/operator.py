@@ -142,22 +142,14 @@ class Operator:
         if own:
             rule[np.arange(len(rows)), rows] = 2
         out = np.empty((len(rows), cols.areas.shape[0], 1, 3), dtype=complex)
-        local = np.arange(len(rows))
-        for kind, pts, wts in ((0, cols.centroids[:, None, :], cols.areas[:, None]),
-                               (1, cols.near_pts, cols.near_w),
-                               (2, None, None)):
+        # the own element's polar rule is indexed by element like the others (one point per element)
+        own_rule = (self.self_pts, self.self_w) if own else (None, None)
+        for kind, (pts, wts) in enumerate(((cols.centroids[:, None, :], cols.areas[:, None]),
+                                           (cols.near_pts, cols.near_w), own_rule)):
             p, e = np.nonzero(rule == kind)
-            if not len(p):
-                continue
-            if kind == 2:   # the own element's polar rule is per collocation point: index it by the row
-                pts, wts, e_rule = self.self_pts[rows], self.self_w[rows], local[p]
-                buf = np.empty((len(rows), len(rows), 1, 3), dtype=complex)
-                compiled.dynamic_rule_sums(x, p, e_rule, pts, wts[..., None], table.k2, kernels.TABLE_STEP,
-                                           table.table, buf)
-                out[p, e] = buf[p, e_rule]
-                continue
-            compiled.dynamic_rule_sums(x, p, e, pts, np.ascontiguousarray(wts[..., None]), table.k2,
-                                       kernels.TABLE_STEP, table.table, out)
+            if len(p):
+                compiled.dynamic_rule_sums(x, p, e, pts, wts[..., None], table.k2, kernels.TABLE_STEP,
+                                           table.table, out)
         d11, d12, d22 = out[:, :, 0, 0], out[:, :, 0, 1], out[:, :, 0, 2]
         f = np.empty(d11.shape + (2, 2), dtype=complex)
         f[..., 0, 0], f[..., 0, 1], f[..., 1, 0], f[..., 1, 1] = d11, d12, d12, d22

@@ -170,6 +170,7 @@ class DenseSystem:
         A.assemble()
         self.A = A
         self.ksp = None
+        self._probe = None
 
     def multiply(self, y):
         """H y (unshifted) for a complex y given in full on every rank; full result on every rank."""
@@ -265,13 +266,12 @@ class DenseSystem:
         return conditioning.cond1_rows(self.block, self.rows, self.shift, self.solve, self.comm)
 
     def _probes(self):
-        """(W, Wᴴ H) for PROBES fixed complex Gaussian vectors w_i (E|w_ij|² = 1), built on first use
+        """(Wᴴ, Wᴴ H) for PROBES fixed complex Gaussian vectors w_i (E|w_ij|² = 1), built on first use
         (collective: one product with this rank's rows and an allreduce)."""
-        if getattr(self, "_probe", None) is None:
-            rng = np.random.default_rng(PROBE_SEED)
-            n = self.block.shape[1]
-            w = (rng.normal(size=(PROBES, n)) + 1j * rng.normal(size=(PROBES, n))) / np.sqrt(2.0)
-            self._probe = (w, self.comm.allreduce(w[:, self.rows].conj() @ self.block))
+        if self._probe is None:
+            w = np.random.default_rng(PROBE_SEED).normal(size=(2, PROBES, self.block.shape[1])) / np.sqrt(2.0)
+            wh = w[0] - 1j * w[1]
+            self._probe = (wh, self.comm.allreduce(wh[:, self.rows] @ self.block))
         return self._probe
 
     def solve_checked(self, rhs):
@@ -283,8 +283,8 @@ class DenseSystem:
         b − s x, exact to the checked residual."""
         rhs = np.asarray(rhs)
         x = self.solve(rhs)
-        w, wh = self._probes()
-        c = (wh @ x.T + self.shift * (w.conj() @ x.T) - w.conj() @ rhs.T).reshape(PROBES, -1)
+        wh, whh = self._probes()
+        c = (whh @ x.T + self.shift * (wh @ x.T) - wh @ rhs.T).reshape(PROBES, -1)
         norm = np.linalg.norm(rhs.reshape(c.shape[1], -1), axis=1)
         res = np.sqrt(np.mean(np.abs(c) ** 2, axis=0)) / np.where(norm > 0, norm, 1.0)
         worst = float(np.max(res))

@@ -156,9 +156,8 @@ class _Loop:
         self.z = -grid.to_samples(p_hat)                    # start from full stick: q = −p*
         self.acc = Anderson(opts["anderson"])
         self.history, self.best, self.converged = [], np.inf, False
-        # before any finite iterate: no slip, full stick, residual unknown (inf)
-        start = -grid.to_samples(p_hat)
-        self.state = {"du_hat": np.zeros_like(p_hat), "q": start, "y": start.copy(), "history": np.array([np.inf])}
+        # (Δû, q, y) of the last finite iterate; before any: no slip, full stick
+        self.last = (np.zeros_like(p_hat), self.z, self.z.copy())
 
     def rhs(self):
         """q = P_D(z) and the right-hand sides (K, 2N) of y = J_γA(2q − z)."""
@@ -178,7 +177,7 @@ class _Loop:
         self.history.append(res)
         if it % opts["report_every"] == 0 or res < opts["tol"] or it == opts["max_iter"]:
             log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")
-        self.state = {"du_hat": du_hat.reshape(K, n_el, 2), "q": self.q, "y": y, "history": np.array(self.history)}
+        self.last = (du_hat.reshape(K, n_el, 2), self.q, y)
         self.converged = res < opts["tol"]
         if res > ANDERSON_RESTART * self.best:
             self.acc.restart()
@@ -187,9 +186,10 @@ class _Loop:
         return self.converged
 
     def result(self):
-        self.state["converged"] = self.converged
-        self.state["iterations"] = int(np.count_nonzero(np.isfinite(self.state["history"])))  # finite iterates only
-        return self.state
+        """The dict of `solve`; history [inf] when no iterate was finite."""
+        du_hat, q, y = self.last
+        return {"du_hat": du_hat, "q": q, "y": y, "history": np.array(self.history or [np.inf]),
+                "converged": self.converged, "iterations": len(self.history)}
 
 
 def solve_many(hset, grid, n_el, gs, opts, comm, log):

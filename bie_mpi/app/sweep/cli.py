@@ -14,11 +14,7 @@ from ...runtime import faults, logs, signals
 from .estimate import START, estimate
 from .merge import merge
 from .runner import parse_ids, run_all
-from .spec import FRICTION_KEY, SweepError, check_spec, spec_case
-
-# The line a worker prints (rank 0) before and after each task: `MARK <id> start`, `MARK <id> end <rc>`
-# (the runner cuts the worker's output into the tasks' logs at these lines and counts the tasks done).
-MARK = "@bie_mpi.sweep.task"
+from .spec import FRICTION_KEY, MARK, SweepError, check_spec, expand_ids, spec_case
 from .status import task_state
 
 
@@ -85,13 +81,7 @@ def _list(args, spec, base, folder, todo):
 
 def task_ids(text, n):
     """The ids of `task`: numbers and ranges (e.g. 0-9,12), each in 0..n−1 (SweepError otherwise)."""
-    ids = []
-    for part in text.split(","):
-        lo, _, hi = part.partition("-")
-        try:
-            ids.extend(range(int(lo), int(hi or lo) + 1))
-        except ValueError:
-            raise SweepError(f"task {text!r}: must be ids and ranges, e.g. 7 or 0-9,12") from None
+    ids = expand_ids(text, "task", "7 or 0-9,12")
     bad = [i for i in ids if not 0 <= i < n]
     if bad or not ids:
         raise SweepError(f"task {bad[0] if bad else text}: must be in 0..{n - 1}")

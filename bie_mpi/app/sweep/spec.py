@@ -44,8 +44,36 @@ MAX_TASKS = 100_000
 MAX_NAME = 160
 
 
+# The line a sweep worker prints (rank 0) before and after each task, `MARK <id> start` and
+# `MARK <id> end <rc>`: app.sweep.cli prints them, app.sweep.runner cuts the worker's output into the
+# tasks' logs at them and counts the tasks done.
+MARK = "@bie_mpi.sweep.task"
+
+
 class SweepError(ValueError):
     """A spec that cannot be swept; str() is the one-line message."""
+
+
+def expand_ids(text, what, example="0-9,12"):
+    """Task ids and ranges (e.g. 0-9,12) as a list in the order given; SweepError naming `what` otherwise."""
+    ids = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        try:
+            ids.extend(range(int(lo), int(hi or lo) + 1))
+        except ValueError:
+            raise SweepError(f"{what} {text!r}: must be ids and ranges, e.g. {example}") from None
+    return ids
+
+
+def id_ranges(ids):
+    """The inverse of expand_ids: runs of consecutive ids as ranges, [0, 1, 2, 5] → "0-2,5"."""
+    parts, start = [], 0
+    for i in range(1, len(ids) + 1):
+        if i == len(ids) or ids[i] != ids[i - 1] + 1:
+            parts.append(str(ids[start]) if i - 1 == start else f"{ids[start]}-{ids[i - 1]}")
+            start = i
+    return ",".join(parts)
 
 
 def values(key, spec):

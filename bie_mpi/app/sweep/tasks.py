@@ -50,16 +50,16 @@ def _factorised(st, frictions, comm):
     return st.contact_set(comm, free=None in frictions)
 
 
-def _contact_states(st, grid, hset, spec, base, params, frictions, comm):
-    """{friction: (loop state, seconds)} of every contact value of the task, the loops in lockstep on the
-    shared factorisations (friction.solve_many; the seconds are the joint loop's, on rank 0)."""
-    contact = [f for f in frictions if f is not None]
+def _contact_states(st, grid, hset, cases, comm):
+    """{friction: (loop state, seconds)} of every contact value of the task (cases: friction → its case),
+    the loops in lockstep on the shared factorisations (friction.solve_many; the seconds are the joint
+    loop's, on rank 0)."""
+    contact = [f for f in cases if f is not None]
     if hset is None or grid is None or not contact:
         return {}
-    gs = [config.friction_strength(spec_case(spec, base, params, f)) for f in contact]
     t0 = time.perf_counter()
-    states = fr.solve_many(hset, grid, st.n, gs, spec_case(spec, base, params, contact[0])["contact"], comm,
-                           lambda m: None)
+    states = fr.solve_many(hset, grid, st.n, [config.friction_strength(cases[f]) for f in contact],
+                           cases[contact[0]]["contact"], comm, lambda m: None)
     return {f: (s, time.perf_counter() - t0) for f, s in zip(contact, states)}
 
 
@@ -112,17 +112,18 @@ def run_task(spec, base, folder, task_id, comm, force=False, static=None):
 def _compute(spec, base, task_id, params, path, comm, static=None):
     """Solve every friction value of one task on shared factorisations; rank 0 writes the task file."""
     frictions = spec[FRICTION_KEY]
-    first = next((f for f in frictions if f is not None), None)
-    case = spec_case(spec, base, params, first)
+    cases = {f: spec_case(spec, base, params, f) for f in frictions}
+    contact = [f for f in frictions if f is not None]
+    case = cases[contact[0]] if contact else cases[None]
     st = Setting(case, static_cache=None if static is None or case["contact"] is None else static.for_case(case))
     t0 = time.perf_counter()
     grid, hset = _factorised(st, frictions, comm)
     setup = time.perf_counter() - t0
-    loops = _contact_states(st, grid, hset, spec, base, params, frictions, comm)
+    loops = _contact_states(st, grid, hset, cases, comm)
     groups = {}
     for f in frictions:
         t1 = time.perf_counter()
-        case_f = spec_case(spec, base, params, f)
+        case_f = cases[f]
         state, looped = loops.get(f, (None, 0.0))
         res = _solve_one(st, grid, hset, case_f, state, comm)
         if comm.rank == 0:
@@ -131,10 +132,9 @@ def _compute(spec, base, task_id, params, path, comm, static=None):
             sif = res["sif"][1]
             log(comm, f"task {task_id} {params} {label(f)}: K_II/K_st(0) = {sif['KII_max_over_static_beta0']:.5f}, "
                       f"K_III/K_st(90) = {sif['KIII_max_over_static_beta90']:.5f}, iterations {iterations}")
-    contact = [f for f in frictions if f is not None]
     if hset is not None and grid is not None and contact and case["contact"]["error_estimate"] == "refine":
-        st.case = spec_case(spec, base, params, contact[0])
-        strengths = [config.friction_strength(spec_case(spec, base, params, f)) for f in contact]
+        st.case = case
+        strengths = [config.friction_strength(cases[f]) for f in contact]
         results = [recorded(groups[f"{label(f)}/sif"][1]) for f in contact] if comm.rank == 0 else None
         for f, attrs in zip(contact, estimate(st, grid, hset, strengths, results or [None] * len(contact), comm)):
             groups[f"{label(f)}/sif"][1].update(attrs)

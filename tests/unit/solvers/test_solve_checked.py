@@ -83,8 +83,8 @@ def test_inexact_solve_is_a_one_line_solve_error(st, options):
     b = _rhs(st.mesh.n)
     x = s.solve(b)                                   # the probes' estimate against the true residual
     true = np.linalg.norm(s.multiply(x) - b) / np.linalg.norm(b)
-    w, wh = s._probes()
-    est = np.sqrt(np.mean(np.abs(wh @ x - w.conj() @ b) ** 2)) / np.linalg.norm(b)
+    w_h, w_h_h = s._probes()                          # Wᴴ and Wᴴ H
+    est = np.sqrt(np.mean(np.abs(w_h_h @ x - w_h @ b) ** 2)) / np.linalg.norm(b)
     assert 0.1 * true < est < 10 * true, (est, true)
     s.destroy()
 
