@@ -18,14 +18,12 @@ import time
 
 from ...runtime import signals
 from .estimate import START, task_seconds
-from .spec import FRICTION_KEY, SweepError, label, spec_case, task_name, task_path, tasks
+from .spec import (FRICTION_KEY, MARK, SweepError, expand_ids, id_ranges, label, spec_case, task_name, task_path,
+                   tasks)
 from .status import DONE, task_state
 
 # Seconds a stopped worker's process group gets after SIGTERM before SIGKILL.
 STOP_GRACE = 5.0
-# The worker's line before and after each task (app.sweep.cli.MARK; not imported: that module's
-# imports are the runner's too, and the runner must not load PETSc or MPI).
-MARK = "@bie_mpi.sweep.task"
 
 
 def _summary(spec, folder, params):
@@ -67,10 +65,9 @@ class Worker:
     """One `sweep task SPEC IDS` process group; a thread feeds its output lines to the runner's queue."""
 
     def __init__(self, spec_path, spec, folder, chunk, ranks, force, events):
-        self.spec, self.folder, self.chunk = spec, folder, list(chunk)
-        self.params = dict(chunk)
+        self.spec, self.folder, self.params = spec, folder, dict(chunk)
         self.left = [t for t, _ in chunk]                 # not yet ended
-        self.current, self.log, self.pending, self.last_rc = None, None, [], None
+        self.current, self.log, self.pending, self.closing = None, None, [], None
         mpirun = os.environ.get("BIE_MPIRUN", "mpirun")
         ids = id_ranges(self.left)
         cmd = [mpirun, "-n", str(ranks), sys.executable, "-m", "bie_mpi.sweep", "task", spec_path, ids]
@@ -104,25 +101,27 @@ class Worker:
         else:
             self.pending.append(line)
 
-    def end(self):
-        """(task id, wall seconds) of the task that ended; its log closed (with any lines still pending)."""
+    def end(self, rc):
+        """The task that ended with exit status rc: (task id, wall seconds, rc) with its log closed; for a
+        failed task None, its log kept open for the lines still on their way (mpirun forwards stderr
+        apart from stdout, so an error line may come after the end line) until `settle`."""
         task_id, wall = self.current, time.perf_counter() - self.t0
-        self.log.writelines(self.pending)
-        self.pending = []
-        self.log.close()
-        self.current, self.log = None, None
+        self.current = None
         self.left.remove(task_id)
-        return task_id, wall
+        if rc:
+            self.closing = (task_id, wall, rc)
+            return None
+        self.log.close()
+        self.log = None
+        return task_id, wall, rc
 
-
-def id_ranges(ids):
-    """Task ids as `sweep task` takes them, runs of consecutive ids as ranges: [0, 1, 2, 5] → "0-2,5"."""
-    parts, start = [], 0
-    for i in range(1, len(ids) + 1):
-        if i == len(ids) or ids[i] != ids[i - 1] + 1:
-            parts.append(str(ids[start]) if i - 1 == start else f"{ids[start]}-{ids[i - 1]}")
-            start = i
-    return ",".join(parts)
+    def settle(self):
+        """The failed task whose log was kept open, its log now closed (at the next start or the end)."""
+        done, self.closing = self.closing, None
+        if done:
+            self.log.close()
+            self.log = None
+        return done
 
 
 def _failure(task_id, rc, wall, log_path):
@@ -148,16 +147,18 @@ def _stop(workers):
             w.proc.wait()
 
 
-def _handle(w, line, workers, chunks, finished):
+def handle_output(w, line, workers, chunks, finished):
     """One line of worker w's output (None: it ended): a task's start or end, or a line of its log.
     A worker that ended with tasks left died in one: that task failed, the rest go to a new worker."""
     if line is None:
         rc = w.proc.wait()
         workers.remove(w)
+        _settle(w, finished)
         if w.left:
             if w.current is None:                              # before its first task
                 w.start(w.left[0])
-            finished(*w.end(), rc or 1, w)
+            w.end(rc or 1)
+            _settle(w, finished)
             if w.left:
                 chunks.insert(0, [(t, w.params[t]) for t in w.left])
         return
@@ -167,9 +168,18 @@ def _handle(w, line, workers, chunks, finished):
         return
     task_id, what, *rc = line[mark:].split()[1:]
     if what == "start":
+        _settle(w, finished)
         w.start(int(task_id))
     else:
-        finished(*w.end(), int(rc[0]), w)
+        done = w.end(int(rc[0]))
+        if done:
+            finished(*done, w)
+
+
+def _settle(w, finished):
+    done = w.settle()
+    if done:
+        finished(*done, w)
 
 
 def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
@@ -205,7 +215,7 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
             while chunks and len(workers) < jobs:
                 workers.append(Worker(spec_path, spec, folder, chunks.pop(0), ranks, force, events))
             try:
-                _handle(*events.get(timeout=0.2), workers, chunks, finished)
+                handle_output(*events.get(timeout=0.2), workers, chunks, finished)
             except queue.Empty:
                 pass
     except signals.Interrupted as exc:
@@ -225,11 +235,5 @@ def _clock(seconds):
 
 
 def parse_ids(text, n):
-    ids = set()
-    for part in text.split(","):
-        lo, _, hi = part.partition("-")
-        try:
-            ids.update(range(max(0, int(lo)), min(n - 1, int(hi or lo)) + 1))
-        except ValueError:
-            raise SweepError(f"--tasks {text!r}: must be ids and ranges, e.g. 0-9,12") from None
-    return sorted(ids)
+    """The ids of --tasks that exist (0..n−1), sorted, each once."""
+    return sorted({i for i in expand_ids(text, "--tasks") if 0 <= i < n})

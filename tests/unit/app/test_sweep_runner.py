@@ -1,0 +1,51 @@
+"""app.sweep.runner in process: the worker's output cut into the tasks' logs at its start/end lines, a
+failed task's late stderr line (forwarded apart from stdout) kept in its log before its summary, and a
+worker that dies in a task failing that task only."""
+from bie_mpi.app.sweep.runner import Worker, handle_output
+from bie_mpi.app.sweep.spec import MARK
+
+
+class _Proc:
+    def __init__(self, rc):
+        self.rc = rc
+
+    def wait(self):
+        return self.rc
+
+
+def _worker(tmp_path, ids, rc):
+    """A Worker as the runner holds one, without its process (the lines are fed by hand)."""
+    w = Worker.__new__(Worker)
+    w.params = {t: {} for t in ids}
+    w.left, w.current, w.log, w.pending, w.closing = list(ids), None, None, [], None
+    w.proc = _Proc(rc)
+    w.log_path = lambda t: str(tmp_path / f"{t}.log")
+    return w
+
+
+def _feed(w, lines):
+    """(finished calls as (task, rc, the task's log when it was reported), the chunks given back)."""
+    calls, workers, chunks = [], [w], []
+
+    def finished(task_id, wall, rc, worker):
+        calls.append((task_id, rc, open(worker.log_path(task_id)).read()))
+
+    for line in lines:
+        handle_output(w, line, workers, chunks, finished)
+    return calls, chunks
+
+
+def test_a_failed_tasks_late_error_line_is_in_its_log_and_summary(tmp_path):
+    w = _worker(tmp_path, [0, 1], rc=1)
+    calls, chunks = _feed(w, [f"{MARK} 0 start\n", "bie_mpi: working\n", f"{MARK} 0 end 1\n",
+                              "bie_mpi.sweep: error: late\n", f"{MARK} 1 start\n", "bie_mpi: two\n",
+                              f"\x1b[0m{MARK} 1 end 0\n", None])
+    assert calls == [(0, 1, "bie_mpi: working\nbie_mpi.sweep: error: late\n"), (1, 0, "bie_mpi: two\n")]
+    assert chunks == [] and w.left == []
+
+
+def test_a_worker_dying_in_a_task_fails_it_and_gives_back_the_rest(tmp_path):
+    w = _worker(tmp_path, [3, 4, 5], rc=137)
+    calls, chunks = _feed(w, [f"{MARK} 3 start\n", f"{MARK} 3 end 0\n", f"{MARK} 4 start\n", "killed\n", None])
+    assert calls == [(3, 0, ""), (4, 137, "killed\n")]
+    assert chunks == [[(5, {})]]
