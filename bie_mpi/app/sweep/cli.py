@@ -7,6 +7,7 @@ runs several, e.g. 0-9,12, in one MPI start-up, each between `MARK start`/`MARK 
 `run SPEC [--jobs N] [--ranks R] [--tasks IDS]` (local runner), `merge SPEC OUT.h5`.
 """
 import argparse
+import os
 import shlex
 import sys
 
@@ -93,6 +94,10 @@ def _task(args, spec, base, folder, todo, comm):
     run), 128 + signal when stopped. The static rows of a mesh are kept from task to task (StaticRows)."""
     from .tasks import StaticRows
     ids = task_ids(args.ids, len(todo))
+    # one ordered stream from here: mpirun forwards a rank's stderr apart from its stdout, so an error
+    # line could overtake the MARK lines around it and land in another task's log
+    sys.stdout.flush()
+    os.dup2(sys.stdout.fileno(), sys.stderr.fileno())
     signals.install_signal_handlers()
     static, failed = StaticRows(), 0
     for task_id in ids:

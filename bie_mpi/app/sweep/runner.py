@@ -10,6 +10,7 @@ ranks), then the runner exits with 128 + signal.
 """
 import os
 import queue
+import re
 import signal
 import subprocess
 import sys
@@ -125,8 +126,8 @@ class Worker:
 
 
 def _failure(task_id, rc, wall, log_path):
-    with open(log_path) as fh:
-        lines = [x.strip() for x in fh if x.strip() and not x.startswith("---")]
+    with open(log_path) as fh:                                  # (without mpirun's colour codes)
+        lines = [x for x in (re.sub(r"\x1b\[[0-9;]*m", "", y).strip() for y in fh) if x and not x.startswith("---")]
     ours = [x for x in lines if x.startswith("bie_mpi")]
     return f"task {task_id} failed (exit {rc}, {wall:.1f} s): {(ours or lines or [''])[-1]} [log {log_path}]"
 
