@@ -59,17 +59,21 @@ class TimeGrid:
 
     def peak(self, f, flat=1e-6):
         """max over the period of |f| for samples f (Nt, ...): the largest |f_j|, raised to the vertex
-        of the parabola through it and its two neighbours when it is a strict local maximum (a smooth
-        peak between samples: the samples alone miss up to 1 − cos(π/Nt)); a stick plateau (equal
-        neighbours within `flat`) keeps its sampled value, which the return mapping makes exact."""
+        of the parabola through it and its two neighbours when the peak is smooth (between samples
+        the samples alone miss up to 1 − cos(π/Nt)). A stick plateau keeps its sampled value, which
+        the return mapping makes exact: a neighbour within `flat` of f_j (relative), or the second
+        neighbour on the higher side less than c/2 below f_j, c = 2f_j − f_{j−1} − f_{j+1} (on a smooth
+        peak it is 2c(1 + δ) ≥ c below, the vertex at δ ∈ [−½, ½] steps; at the end of a plateau whose
+        samples agree only to the loop's tolerance the parabola would overshoot by ~c/8)."""
         a = np.abs(f)
         j = np.argmax(a, axis=0)
         take = lambda s: np.take_along_axis(a, ((j + s) % self.nt)[None], axis=0)[0]
         left, mid, right = take(-1), take(0), take(1)
         curv = 2 * mid - left - right
-        strict = mid - np.maximum(left, right) > flat * mid
-        vertex = mid + (left - right) ** 2 / (8 * np.where(strict, curv, 1.0))
-        return np.where(strict, vertex, mid)
+        second = np.where(left >= right, take(-2), take(2))     # the next sample on the higher side
+        smooth = (mid - np.maximum(left, right) > flat * mid) & (mid - second > 0.5 * curv)
+        vertex = mid + (left - right) ** 2 / (8 * np.where(smooth, curv, 1.0))
+        return np.where(smooth, vertex, mid)
 
     def to_harmonics(self, f):
         """ĉ_k = (2/Nt) Σ_j f(θ_j) e^{−ikθ_j}: (Nt, ...) → (K, ...)."""

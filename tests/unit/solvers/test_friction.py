@@ -90,6 +90,20 @@ def test_peak_between_samples_and_on_plateaus():
     assert grid.peak(plateau)[0] == 1.0                    # no overshoot at a stick plateau
 
 
+def test_peak_keeps_a_plateau_whose_samples_differ_by_the_loop_tolerance():
+    """The end of a stick plateau whose samples wiggle at 1e-6 (a loop at tol 1e-6) and then drop: the
+    parabola through the last plateau sample would put the peak 1.6e-3 higher (seen at a/b = 2,
+    k2a = 0.1, kτ = 0.3 before the second-neighbour test)."""
+    grid = friction.TimeGrid(odd_orders(16))
+    f = np.full(grid.nt, 0.5)
+    f[10:17] = 0.700546 + 1e-6 * np.array([0.0, 0.02, 0.1, 0.6, 1.7, 0.0, 0.0])
+    f[15:17] = 0.68753, 0.59279                                       # the drop after the plateau
+    assert grid.peak(f[:, None])[0] == f.max()
+    for phase in np.linspace(-0.45, 0.45, 10) * 2 * np.pi / grid.nt:   # smooth peaks between samples
+        smooth = np.cos(grid.theta - phase)[:, None]
+        assert abs(grid.peak(smooth)[0] - 1) < 5e-5
+
+
 def test_project_disk():
     z = np.array([[3.0, 4.0], [0.1, 0.0], [0.0, 0.0]])
     q = friction.project_disk(z, 1.0)
