@@ -165,10 +165,10 @@ def radial_moments(w0, qe, se, R, on_front=False):
 def _tensor_sum(rays, lines, iso, aniso):
     """Σ_{edges, t} W_t Σ_k P_k (iso_k δ + aniso_k ê ê)/(4π) as (K, M, 3) (F11, F12, F22), from the radial
     moments iso_k, aniso_k (K, V, nt) of r^k, with L(x + rê) = Σ_k P_k r^k from `lines`
-    (bem.basis.Basis.lines; None: L = 1)."""
+    (bem.basis.Basis.lines; None: L = 1). rays: anything with the rays' Wt and e."""
     from . import compiled              # numba: loaded only by the runs that use the √-weighted families
     if lines is None:
-        K = rays.R.shape[0]
+        K = rays.Wt.shape[0]
         lines = (np.zeros((K, 2)), np.zeros(rays.e.shape), np.ones((K, 1, 1)), np.zeros((1, 2), dtype=np.int64))
     return compiled.ray_sums(rays.Wt, np.ascontiguousarray(rays.e), np.stack(iso), np.stack(aniso), *lines)
 
@@ -185,15 +185,32 @@ def static_finite_part(rays, aspect, A0, B0, lines=None):
     return _tensor_sum(rays, lines, [A0 * Jk for Jk in J], [B0 * Jk for Jk in J])
 
 
+class DynamicRays:
+    """What dynamic_integral needs of the rays, none of it frequency-dependent (kept across the
+    harmonics of a mesh): the ray lengths R and radial nodes u (r = R u), base = w(y) w_u R / r² (K, V,
+    nt, nu), the angular weights Wt, the directions e and the functions along the rays (`lines`)."""
+
+    def __init__(self, rays, aspect, lines=None):
+        self.R, self.u = rays.R, rays.u
+        r = self.R[..., None] * self.u
+        self.base = weight(rays.y, aspect) * rays.wu / (r * r) * rays.R[..., None]
+        self.Wt, self.e, self.lines = rays.Wt, rays.e, lines
+
+
 def dynamic_integral(rays, aspect, coefficients, lines=None):
     """∫_e ΔF w L dA per pair (K, M, 3), ΔF = (dA δ + dB ê ê)/(4π r³), (dA, dB) = coefficients(r), with L
-    as in static_finite_part: the radial moments ∫_0^R (dA, dB) w r^(k−2) dr, k = 0, 1, 2, by Gauss."""
-    r = rays.R[..., None] * rays.u
+    as in static_finite_part: the radial moments ∫_0^R (dA, dB) w r^(k−2) dr, k = 0, 1, 2, by Gauss.
+    rays: Rays, or their DynamicRays (then aspect and lines are theirs)."""
+    geo = rays if isinstance(rays, DynamicRays) else DynamicRays(rays, aspect, lines)
+    r = geo.R[..., None] * geo.u
     dA, dB = coefficients(r)
-    base = weight(rays.y, aspect) * rays.wu / (r * r) * rays.R[..., None]
-    iso = [np.sum(dA * base * r ** k, axis=-1) for k in range(3)]
-    aniso = [np.sum(dB * base * r ** k, axis=-1) for k in range(3)]
-    return _tensor_sum(rays, lines, iso, aniso)
+    dA, dB = dA * geo.base, dB * geo.base
+    iso, aniso = [np.sum(dA, axis=-1)], [np.sum(dB, axis=-1)]
+    for _ in range(2):
+        dA, dB = dA * r, dB * r
+        iso.append(np.sum(dA, axis=-1))
+        aniso.append(np.sum(dB, axis=-1))
+    return _tensor_sum(geo, geo.lines, iso, aniso)
 
 
 def element_rule(edges, centre, nt, nu, weighted=True):

@@ -111,17 +111,24 @@ class WeightedOperator(Operator):
 
     @property
     def columns(self):
+        """The column images (WeightedColumns); geometry only, so kept in the static cache when there is one."""
         if self._columns is None:
-            verts, dynamic = self.mesh.verts, self.k2a > 0
-            if self.mesh.quarter:
-                own = WeightedColumns(verts, self.mesh.aspect, self.basis, dynamic)
-                self._columns = [own] + [own.of_image(s, meshmod.mirror(verts, s)) for s in range(1, 4)]
-            elif self.basis.quadrant is not None:         # the mirrored quadrant basis (Basis.mirrored)
-                quadrant = WeightedColumns(verts[:len(verts) // 4], self.mesh.aspect, self.basis.quadrant, dynamic)
-                self._columns = [WeightedColumns.whole(quadrant, verts)]
-            else:
-                self._columns = [WeightedColumns(verts, self.mesh.aspect, self.basis, dynamic)]
+            key = ("columns", self.k2a > 0)
+            cache = self.static_cache if self.static_cache is not None else {}
+            if key not in cache:
+                cache[key] = self._make_columns(self.k2a > 0)
+            self._columns = cache[key]
         return self._columns
+
+    def _make_columns(self, dynamic):
+        verts = self.mesh.verts
+        if self.mesh.quarter:
+            own = WeightedColumns(verts, self.mesh.aspect, self.basis, dynamic)
+            return [own] + [own.of_image(s, meshmod.mirror(verts, s)) for s in range(1, 4)]
+        if self.basis.quadrant is not None:         # the mirrored quadrant basis (Basis.mirrored)
+            quadrant = WeightedColumns(verts[:len(verts) // 4], self.mesh.aspect, self.basis.quadrant, dynamic)
+            return [WeightedColumns.whole(quadrant, verts)]
+        return [WeightedColumns(verts, self.mesh.aspect, self.basis, dynamic)]
 
     def _rows(self, rows):
         """H for collocation points rows (P,) against every unknown: (P, n, 2, 2)."""
@@ -129,7 +136,7 @@ class WeightedOperator(Operator):
         total = self._static_rows(rows, x).astype(complex)
         if self.k2a > 0:
             for s, cols in enumerate(self.columns):
-                total += self._dynamic(x, cols, s) * self._sign(s)[None, None, None, :]
+                total += self._dynamic(rows, x, cols, s) * self._sign(s)[None, None, None, :]
         return -total
 
     def _static(self, x, cols, s):
@@ -144,18 +151,31 @@ class WeightedOperator(Operator):
             f[p, e] = rays.static_finite_part(ray, self.mesh.aspect, A0, B0, lines)
         return self._finish(f, cols)
 
-    def _dynamic(self, x, cols, s):
-        """(1/w) ∫ ΔF w L_j over every column function for the points x: (P, n, 2, 2), complex."""
+    def _dynamic(self, rows, x, cols, s):
+        """(1/w) ∫ ΔF w L_j over every column function for the points x (rows): (P, n, 2, 2), complex."""
         table = self._table()
         f = self._by_rules(x, cols.rules["dynamic"], cols,
                            lambda *a: compiled.dynamic_rule_sums(*a[:5], table.k2, kernels.TABLE_STEP, table.table, a[5]),
                            complex)
+        p, e, geo = self._near_rays(rows, x, cols, s)
+        if len(p):
+            f[p, e] = rays.dynamic_integral(geo, self.mesh.aspect, table)
+        return self._finish(f, cols)
+
+    def _near_rays(self, rows, x, cols, s):
+        """The pairs (p, e) within DYNAMIC_NEAR diameters and their rays.DynamicRays (geometry: kept in the
+        static cache, when there is one, for the other harmonics)."""
+        key = ("dynamic rays", int(rows[0]), int(rows[-1]) + 1, s)
+        if self.static_cache is not None and key in self.static_cache:
+            return self.static_cache[key]
         p, e = self._near(x, cols, DYNAMIC_NEAR)
+        geo = None
         if len(p):
             ray = rays.Rays(cols.edges, x[p], e, DYNAMIC_T, DYNAMIC_U)
-            lines = None if self.m == 1 else self.basis.lines(ray.x, ray.e, e, s)
-            f[p, e] = rays.dynamic_integral(ray, self.mesh.aspect, table, lines)
-        return self._finish(f, cols)
+            geo = rays.DynamicRays(ray, self.mesh.aspect, None if self.m == 1 else self.basis.lines(ray.x, ray.e, e, s))
+        if self.static_cache is not None:
+            self.static_cache[key] = (p, e, geo)
+        return p, e, geo
 
     def _by_rules(self, x, rules, cols, sums, dtype):
         """The coarse element rule for every pair, the fine one within MID_FACTOR diameters: (P, E, M, 3);

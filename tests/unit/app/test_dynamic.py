@@ -167,3 +167,23 @@ def test_harmonics_sharing_static_rows_give_the_same_blocks():
     assert st.static_cache
     st.release_static()
     assert not st.static_cache
+
+
+def test_weighted_harmonics_sharing_geometry_give_the_same_blocks():
+    """The √-weighted family keeps its column rules and the near pairs' dynamic rays in the static
+    cache (geometry, no frequency): the blocks of later harmonics equal those of independent operators,
+    bit for bit, and the second harmonic builds no new geometry."""
+    from bie_mpi.app.setting import Setting
+    from bie_mpi.bem.weighted_operator import WeightedOperator
+    raw = yaml.safe_load((REPO_ROOT / "tests" / "cases" / "penny_friction_constant.yaml").read_text())
+    raw["mesh"], raw["solver"] = {"element": "sqrt_quadratic", "n_front": 32}, {"symmetry": "quarter"}
+    st = Setting(casemod.validate(raw))
+    lo, hi = 5, 70
+    for k in (1, 3):
+        shared = st.operator(k).block(lo, hi)
+        if k == 1:
+            kept = {key: id(v) for key, v in st.static_cache.items()}
+        alone = WeightedOperator(st.mesh, k * st.k2a, st.mat.nu, st.basis).block(lo, hi)
+        np.testing.assert_array_equal(shared, alone)
+    assert any(key[0] == "dynamic rays" for key in kept) and ("columns", True) in kept
+    assert {key: id(v) for key, v in st.static_cache.items()} == kept
