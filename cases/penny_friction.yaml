@@ -14,10 +14,11 @@ load: {k2a: 1.0, tau: 1.0}        # k2a = shear wave number x a; tau = amplitude
 contact:
   friction: 0.3                   # k_tau, the Coulomb coefficient
   normal_pressure: 1.0            # q_n [Pa] pressing the faces together: g/tau = k_tau q_n / tau = 0.3
-# Friction runs keep piecewise constants for now: their error at k2a >= 2 is mostly the impedance
-# closure of the harmonics the mesh cannot resolve, and the default family's coarser mesh resolves
-# fewer of them (README, "Element families"); resolving them per harmonic is the next step.
-mesh: {element: constant, n_front: 128, band_rings: 4, front_ratio: 1.0}   # coarse: keeps the run quick
-solver: {symmetry: quarter, sif_method: tip, sif_rows: 4}
+# The default family (Δu = w·φ, φ quadratic per element, 72 front elements): of the 16 odd harmonics
+# k = 1, 3, 5, 7 are assembled at k2a = 1 (>= 7 elements per shear wavelength), the others take the
+# impedance closure, which is what limits a friction result (README, "The error of a friction result").
+# The first version's setting (piecewise constants, n_front 128): tests/cases/penny_friction_constant.yaml.
+mesh: {element: sqrt_quadratic, n_front: auto, band_rings: auto, front_grading: auto}
+solver: {symmetry: quarter}
 petsc_options: ""
 output: {path: results/penny_friction.h5}

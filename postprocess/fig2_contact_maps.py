@@ -16,7 +16,9 @@ defined at the samples only; the titles show the phase actually drawn), two rows
 
 The quarter mesh is mirrored to the whole crack with the symmetry signs (bem.mesh.MIRRORS, IMAGE_SIGNS:
 component 1 even in x1 and x2, component 2 odd in both). The element polygons are rebuilt from the
-case stored in the file (bem.mesh.build) and their centroids checked against /mesh/centroids.
+case stored in the file (bem.mesh.build) and their centroids checked against /mesh/centroids; the
+√-weighted families (several collocation points per element, bem.basis) draw each point's value on
+its Voronoi cell clipped to the crack.
 Writes PREFIX.png and PREFIX.pdf (default: fig2_contact_maps next to H5) and prints the stick-area
 fraction (area-weighted, over the whole crack) at every instant drawn.
 Exit status 0 done, 2 bad input (one line on stderr).
@@ -36,6 +38,8 @@ STICK_MARGIN = 1e-6
 CENTROID_TOL = 1e-9
 # Vertices closer than this (in a) are one vertex when the stick-zone outline is traced.
 VERTEX_ROUND = 9
+# The √-weighted families' cells (one per collocation point) are clipped to a polygon of this many sides.
+ELLIPSE_SIDES = 360
 PROG = "fig2_contact_maps"
 
 
@@ -82,42 +86,97 @@ def read(path):
 
 
 def rebuilt_mesh(path, stored):
-    """The mesh of the stored case (bem.mesh.build), checked against /mesh/centroids and the fields' shapes."""
+    """The mesh of the stored case (bem.mesh.build) and its unknown points (the centroids of piecewise
+    constants, the collocation points of the √-weighted families: bem.basis), checked against
+    /mesh/centroids and the fields' shapes."""
     from bie_mpi.bem import mesh as meshmod
+    from bie_mpi.bem.basis import FAMILY_DEGREE, Basis
 
-    a, centroids = stored["case"]["crack"]["a"], stored["centroids"]
+    case = stored["case"]
+    a, centroids = case["crack"]["a"], stored["centroids"]
     try:
-        mesh = meshmod.build(stored["case"])
+        mesh = meshmod.build(case)
+        quarter = mesh if mesh.quarter else meshmod.build({**case, "solver": {**case["solver"], "symmetry": "quarter"}})
     except meshmod.MeshError as exc:
         raise InputError(f"{path}: cannot rebuild the mesh of the stored case: {exc}") from None
-    if mesh.n != len(centroids) or not np.allclose(mesh.centroids * a, centroids, rtol=0, atol=CENTROID_TOL * a):
-        err = (f"max centroid difference {np.abs(mesh.centroids * a - centroids).max():.3g} m"
-               if mesh.n == len(centroids) else f"{mesh.n} rebuilt elements vs {len(centroids)} stored")
+    degree = FAMILY_DEGREE.get(case["mesh"]["element"])
+    if degree is None:
+        points = mesh.centroids
+    else:
+        basis = Basis(quarter, degree)
+        points = (basis if mesh.quarter else Basis.mirrored(basis)).points.reshape(-1, 2)
+    if len(points) != len(centroids) or not np.allclose(points * a, centroids, rtol=0, atol=CENTROID_TOL * a):
+        err = (f"max centroid difference {np.abs(points * a - centroids).max():.3g} m"
+               if len(points) == len(centroids) else f"{len(points)} rebuilt points vs {len(centroids)} stored")
         raise InputError(f"{path}: the mesh rebuilt from the stored case does not match /mesh/centroids ({err}); "
                          f"the file was written by a different mesh generator")
     nt, q, slip = len(stored["theta"]), stored["q"], stored["slip"]
-    if q.shape != (nt, mesh.n, 2) or slip.shape != (nt, mesh.n, 2):
+    if q.shape != (nt, len(points), 2) or slip.shape != (nt, len(points), 2):
         raise InputError(f"{path}: /time/traction {q.shape} or /time/slip_over_static_centre {slip.shape} "
-                         f"is not (Nt, N, 2) = ({nt}, {mesh.n}, 2)")
-    return mesh
+                         f"is not (Nt, N, 2) = ({nt}, {len(points)}, 2)")
+    return mesh, (None if degree is None else points)
+
+
+def point_cells(points, aspect):
+    """Cells (P, V, 2) of unknown points (P, 2) over the whole crack x1² + x2²/b² ≤ 1 (a = 1): their
+    Voronoi regions (neighbours share edges exactly) clipped to a polygon of ELLIPSE_SIDES inscribed in
+    the front; padded by repeating each cell's last vertex."""
+    from scipy.spatial import Voronoi
+
+    far = 4.0 * np.stack([np.cos(np.arange(32) * np.pi / 16), np.sin(np.arange(32) * np.pi / 16)], axis=1)
+    vor = Voronoi(np.concatenate([points, far]))          # the far ring bounds every point's region
+    beta = 2 * np.pi * np.arange(ELLIPSE_SIDES) / ELLIPSE_SIDES
+    front = np.stack([np.cos(beta), aspect * np.sin(beta)], axis=1)
+    cells = []
+    for i in range(len(points)):
+        cell = vor.vertices[vor.regions[vor.point_region[i]]]
+        if np.any(cell[:, 0] ** 2 + (cell[:, 1] / aspect) ** 2 > 1.0):
+            cell = _clip(cell, front)
+        cells.append(cell)
+    nv = max(len(c) for c in cells)
+    return np.stack([np.concatenate([c, np.repeat(c[-1:], nv - len(c), axis=0)]) for c in cells])
+
+
+def _clip(cell, clip):
+    """Sutherland–Hodgman: the convex polygon `cell` inside the convex CCW polygon `clip`."""
+    for p0, p1 in zip(clip, np.roll(clip, -1, axis=0)):
+        side = (p1[0] - p0[0]) * (cell[:, 1] - p0[1]) - (p1[1] - p0[1]) * (cell[:, 0] - p0[0])
+        if np.all(side >= 0):
+            continue
+        out = []
+        for j in range(len(cell)):
+            k = (j + 1) % len(cell)
+            if side[j] >= 0:
+                out.append(cell[j])
+            if (side[j] >= 0) != (side[k] >= 0):
+                out.append(cell[j] + side[j] / (side[j] - side[k]) * (cell[k] - cell[j]))
+        cell = np.array(out)
+    return cell
 
 
 def load(path):
-    """Read a contact result: dict with the whole-crack polygons and fields at all samples."""
+    """Read a contact result: dict with the whole-crack cells (the elements, or the cells of the
+    collocation points) and fields at all samples."""
     from bie_mpi.bem import mesh as meshmod
 
     stored = read(path)
-    mesh = rebuilt_mesh(path, stored)
+    mesh, points = rebuilt_mesh(path, stored)
     case = stored["case"]
     a, q, slip, areas = case["crack"]["a"], stored["q"], stored["slip"], stored["areas"]
-    verts = mesh.verts * a
     if stored["quarter"]:  # the four images, image-major ordering (bem.mesh.full_from_quarter)
         signs = meshmod.IMAGE_SIGNS
-        verts = np.concatenate([meshmod.mirror(verts, s) for s in range(4)])
         q = np.concatenate([q * signs[s] for s in range(4)], axis=1)
         slip = np.concatenate([slip * signs[s] for s in range(4)], axis=1)
         areas = np.tile(areas, 4)
-    return {"case": case, "a": a, "b": case["crack"]["b"], "verts": verts, "areas": areas, "theta": stored["theta"],
+    if points is None:
+        verts = mesh.verts
+        if stored["quarter"]:
+            verts = np.concatenate([meshmod.mirror(verts, s) for s in range(4)])
+    else:
+        if stored["quarter"]:
+            points = np.concatenate([points * np.array(meshmod.MIRRORS[s]) for s in range(4)])
+        verts = point_cells(points, mesh.aspect)
+    return {"case": case, "a": a, "b": case["crack"]["b"], "verts": verts * a, "areas": areas, "theta": stored["theta"],
             "q_over_tau": q / case["load"]["tau"], "slip": slip, "g": stored["g"], "k2a": stored["k2a"],
             "conv": stored["conv"]}
 

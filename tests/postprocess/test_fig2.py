@@ -13,6 +13,8 @@ pytestmark = pytest.mark.skipif(not has_scalar("complex"), reason=skip_reason("c
 
 SCRIPT = REPO_ROOT / "postprocess" / "fig2_contact_maps.py"
 CASE = REPO_ROOT / "tests" / "cases" / "penny_friction_constant.yaml"
+# The shipped case on the default family: one cell per collocation point (Voronoi, clipped to the crack).
+DEFAULT = REPO_ROOT / "cases" / "penny_friction.yaml"
 PENNY = REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"
 # A solver run on these small meshes takes ~2 s, the figure ~2 s.
 RUN_TIMEOUT = 300
@@ -20,6 +22,7 @@ FIG_TIMEOUT = 120
 # A PNG/PDF of twelve filled panels is ~100 kB or more; an empty or failed figure is a few kB.
 MIN_BYTES = 10_000
 SMALL_CONTACT = ["--set", "mesh.n_front=64", "--set", "contact.harmonics=4"]
+SMALL_DEFAULT = ["--set", "mesh.n_front=32", "--set", "contact.harmonics=4"]
 LINE = re.compile(r"wt =\s*([-\d.]+) deg: stick fraction ([-\d.eE+naif]+)")
 
 
@@ -35,9 +38,10 @@ def _figure(h5, *args):
                        cwd=REPO_ROOT)
 
 
-@pytest.fixture(scope="module")
-def contact_h5(tmp_path_factory):
-    return _solve(CASE, tmp_path_factory.mktemp("fig2") / "p.h5", SMALL_CONTACT)
+@pytest.fixture(scope="module", params=["constant", "sqrt_quadratic"])
+def contact_h5(request, tmp_path_factory):
+    case, small = (CASE, SMALL_CONTACT) if request.param == "constant" else (DEFAULT, SMALL_DEFAULT)
+    return _solve(case, tmp_path_factory.mktemp("fig2") / "p.h5", small)
 
 
 @pytest.fixture(scope="module")

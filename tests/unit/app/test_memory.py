@@ -203,12 +203,12 @@ def test_error_estimate_counts_the_refined_mesh():
 
 
 def test_memory_estimate_covers_a_seed_sweep_task():
-    """jobs/seed_figs.yaml task 1 (penny, k2a = 0.1: 16 harmonics assembled, 8 per rank, plus the unshifted
-    H_1 of its no-contact curve), `/usr/bin/time` of `mpirun -n 2 python -m bie_mpi.sweep task`: 0.823 GB
-    peak per rank; covered, overstated by at most 25 %."""
+    """jobs/seed_figs.yaml task 1 (penny, k2a = 0.1, sqrt_quadratic 72: 16 harmonics assembled, 8 per rank,
+    plus the unshifted H_1 of its no-contact curve), `/usr/bin/time -v` of `mpirun -n 2 python -m
+    bie_mpi.sweep task`: 0.700 GB peak per rank; covered, overstated by at most 25 %."""
     from bie_mpi.app.sweep.estimate import estimate
     from bie_mpi.app.sweep.spec import FRICTION_KEY, check_spec, spec_case, tasks
     spec, base, _, _ = check_spec(str(REPO_ROOT / "jobs" / "seed_figs.yaml"))
     params = dict(tasks(spec)[1][1])
     mem = estimate(spec_case(spec, base, params, 0.02), spec[FRICTION_KEY])[0]
-    assert 0.823e9 <= mem <= 1.25 * 0.823e9, mem
+    assert 0.700e9 <= mem <= 1.25 * 0.700e9, mem
