@@ -64,6 +64,16 @@ def test_memory_estimate_covers_a_contact_run():
         assert measured <= est <= 1.3 * measured, (ranks, est)
 
 
+def test_memory_estimate_covers_the_default_family_contact_run():
+    """cases/penny_friction.yaml (sqrt_quadratic 72, 4 of 16 harmonics assembled, complex), `/usr/bin/time`
+    of the CLI run: 0.483 GB peak per rank on 1 rank, 0.388 GB on 2 (the largest of 3 runs); covered,
+    overstated by at most 25 %."""
+    case = casemod.validate(yaml.safe_load((REPO_ROOT / "cases" / "penny_friction.yaml").read_text()))
+    for ranks, measured in ((1, 0.483e9), (2, 0.388e9)):
+        est = memory.estimate(case, meshmod.build(case), ranks=ranks)["per_rank"]
+        assert measured <= est <= 1.25 * measured, (ranks, est)
+
+
 def test_memory_contact_harmonics_and_refusal_text():
     case = _contact(1.0, harmonics=16, tol=1e-8, max_iter=10, step=1.0, min_ppw=10.0, anderson=5, report_every=1)
     mesh = meshmod.build(case)
