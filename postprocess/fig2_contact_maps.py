@@ -30,6 +30,7 @@ import sys
 import numpy as np
 
 from h5input import InputError, fail, open_h5  # first: puts the source tree's bie_mpi on sys.path
+from voronoi_cells import point_cells
 
 # An element sticks when |q_τ| < g (1 − STICK_MARGIN): strictly inside the friction disk. The loop
 # converges to max|y − q|/g ~ 1e-8, so slipping elements sit at |q_τ| = g to ~1e-8 relative.
@@ -38,8 +39,6 @@ STICK_MARGIN = 1e-6
 CENTROID_TOL = 1e-9
 # Vertices closer than this (in a) are one vertex when the stick-zone outline is traced.
 VERTEX_ROUND = 9
-# The √-weighted families' cells (one per collocation point) are clipped to a polygon of this many sides.
-ELLIPSE_SIDES = 360
 PROG = "fig2_contact_maps"
 
 
@@ -115,43 +114,6 @@ def rebuilt_mesh(path, stored):
         raise InputError(f"{path}: /time/traction {q.shape} or /time/slip_over_static_centre {slip.shape} "
                          f"is not (Nt, N, 2) = ({nt}, {len(points)}, 2)")
     return mesh, (None if degree is None else points)
-
-
-def point_cells(points, aspect):
-    """Cells (P, V, 2) of unknown points (P, 2) over the whole crack x1² + x2²/b² ≤ 1 (a = 1): their
-    Voronoi regions (neighbours share edges exactly) clipped to a polygon of ELLIPSE_SIDES inscribed in
-    the front; padded by repeating each cell's last vertex."""
-    from scipy.spatial import Voronoi
-
-    far = 4.0 * np.stack([np.cos(np.arange(32) * np.pi / 16), np.sin(np.arange(32) * np.pi / 16)], axis=1)
-    vor = Voronoi(np.concatenate([points, far]))          # the far ring bounds every point's region
-    beta = 2 * np.pi * np.arange(ELLIPSE_SIDES) / ELLIPSE_SIDES
-    front = np.stack([np.cos(beta), aspect * np.sin(beta)], axis=1)
-    cells = []
-    for i in range(len(points)):
-        cell = vor.vertices[vor.regions[vor.point_region[i]]]
-        if np.any(cell[:, 0] ** 2 + (cell[:, 1] / aspect) ** 2 > 1.0):
-            cell = _clip(cell, front)
-        cells.append(cell)
-    nv = max(len(c) for c in cells)
-    return np.stack([np.concatenate([c, np.repeat(c[-1:], nv - len(c), axis=0)]) for c in cells])
-
-
-def _clip(cell, clip):
-    """Sutherland–Hodgman: the convex polygon `cell` inside the convex CCW polygon `clip`."""
-    for p0, p1 in zip(clip, np.roll(clip, -1, axis=0)):
-        side = (p1[0] - p0[0]) * (cell[:, 1] - p0[1]) - (p1[1] - p0[1]) * (cell[:, 0] - p0[0])
-        if np.all(side >= 0):
-            continue
-        out = []
-        for j in range(len(cell)):
-            k = (j + 1) % len(cell)
-            if side[j] >= 0:
-                out.append(cell[j])
-            if (side[j] >= 0) != (side[k] >= 0):
-                out.append(cell[j] + side[j] / (side[j] - side[k]) * (cell[k] - cell[j]))
-        cell = np.array(out)
-    return cell
 
 
 def load(path):

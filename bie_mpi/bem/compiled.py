@@ -12,6 +12,13 @@ next to this file (numba cache=True).
 """
 import numpy as np
 from numba import njit
+from numba.core import entrypoints
+
+# numba runs every installed package's `numba_extensions` entry point before its first compile or cache
+# load: a scan of all installed metadata, and here Debian's python3-sparse, which imports scipy.sparse
+# (together ~0.1 s per process, measured with -X importtime). These loops use no extension: mark them loaded.
+if hasattr(entrypoints, "_already_initialized"):
+    entrypoints._already_initialized = True
 
 INV_4PI = 1.0 / (4.0 * np.pi)
 

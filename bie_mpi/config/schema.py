@@ -28,6 +28,14 @@ FAMILY_AUTO = {
     "sqrt_constant": {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 55.0},
     "constant": {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0},
 }
+# Without contact a sqrt_quadratic mesh need only resolve the one frequency: n_front auto is the smallest
+# of WAVELENGTH_N_FRONTS (the band allowing) with >= WAVELENGTH_PPW elements per shear wavelength at
+# load.k2a, else the family's 72. Measured (benchmarks/element_families.py, docs/performance.md, "Element
+# families"): every point with >= 12 per wavelength was within 0.036 % of the independent values (n_front
+# 24-96, k2a 0-6, both shapes); 40 is the floor for K(β) at 10 stations a quadrant, not for accuracy
+# (24 was within 0.02 % at k2a <= 2). With contact the mesh serves every harmonic: the family's value.
+WAVELENGTH_N_FRONTS = {"sqrt_quadratic": (40, 48, 56, 64)}
+WAVELENGTH_PPW = 12.0
 
 # mesh.richardson_n_front: auto turns the two-mesh extrapolation on without contact from this
 # n_front up, with the coarse mesh at AUTO_COARSE of it (176 for 256; measured: docs/performance.md,

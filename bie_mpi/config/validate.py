@@ -5,12 +5,26 @@ import difflib
 import math
 
 from ..bem import mesh as meshmod
-from .schema import AUTO, AUTO_COARSE, AUTO_MIN_N_FRONT, CONTACT, FAMILY_AUTO, REQUIRED, SCHEMA, CaseError
+from .schema import (AUTO, AUTO_COARSE, AUTO_MIN_N_FRONT, CONTACT, FAMILY_AUTO, REQUIRED, SCHEMA,
+                     WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
 
 
 def auto_coarse(n_front):
     """The coarse n_front that mesh.richardson_n_front = auto gives without contact (0 = one mesh)."""
     return 4 * round(AUTO_COARSE * n_front / 4) if n_front >= AUTO_MIN_N_FRONT else 0
+
+
+def wavelength_n_front(case):
+    """n_front auto of a no-contact case whose family has WAVELENGTH_N_FRONTS: the smallest the band
+    admits with >= WAVELENGTH_PPW elements per shear wavelength at load.k2a (bem.mesh.Mesh.h), else the
+    family's (FAMILY_AUTO). band_rings and front_grading must be resolved."""
+    mesh, k2a = case["mesh"], case["load"]["k2a"]
+    aspect = case["crack"]["b"] / case["crack"]["a"]
+    lowest = meshmod.min_n_front(aspect, mesh["band_rings"], mesh["front_ratio"])
+    for n in WAVELENGTH_N_FRONTS[mesh["element"]]:
+        if n >= lowest and meshmod.build({**case, "mesh": {**mesh, "n_front": n}}).points_per_wavelength(k2a) >= WAVELENGTH_PPW:
+            return n
+    return FAMILY_AUTO[mesh["element"]]["n_front"]
 
 
 def _resolve_auto(case, as_contact):
@@ -20,9 +34,12 @@ def _resolve_auto(case, as_contact):
     (each the most accurate in docs/figures/speed_accuracy.png)."""
     mesh, solver = case["mesh"], case["solver"]
     family = FAMILY_AUTO[mesh["element"]]
+    adapt = mesh["n_front"] == AUTO and mesh["element"] in WAVELENGTH_N_FRONTS and case["contact"] is None and not as_contact
     for key in ("n_front", "band_rings", "front_grading"):
         if mesh[key] == AUTO:
             mesh[key] = family[key]
+    if adapt:
+        mesh["n_front"] = wavelength_n_front(case)
     if case["contact"] is not None and case["contact"]["min_ppw"] == AUTO:
         case["contact"]["min_ppw"] = family["min_ppw"]
     if mesh["element"] != "constant":

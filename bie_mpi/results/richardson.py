@@ -12,7 +12,6 @@ stations are unfolded to the whole front with K_II even about β = 0 and odd abo
 reverse, as the load's symmetry gives).
 """
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 # Signs of (K_II, K_III) at β, −β, π − β, π + β (the images of a quadrant station).
 UNFOLD = ((1.0, 1.0, -1.0, -1.0), (1.0, -1.0, 1.0, -1.0))
@@ -30,6 +29,7 @@ def unfold(beta, k, component):
 
 def front_interpolate(beta_src, k_src, beta_dst, quarter, component):
     """K (..., S_src) at the sorted stations beta_src carried to beta_dst (periodic cubic spline in β)."""
+    from scipy.interpolate import CubicSpline     # here: 0.1 s of import that only two-mesh runs need
     if quarter:
         beta_src, k_src = unfold(beta_src, k_src, component)
     b = np.concatenate([beta_src, beta_src[:1] + 2 * np.pi])

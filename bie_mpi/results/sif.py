@@ -19,8 +19,6 @@ The static references are Kassir & Sih's (penny limit for a = b), `../shared/ref
 import numpy as np
 from functools import lru_cache
 
-from scipy.linalg import solve_toeplitz
-from scipy.special import ellipe, ellipk
 
 from ..bem.mesh import front_foot
 from ..bem.rays import weight
@@ -28,6 +26,23 @@ from ..bem.rays import weight
 
 # Below this k² = 1 − b²/a², k²/B is taken from its series: B itself cancels to O(k²), losing digits.
 PENNY_SERIES = 1e-5
+# Steps of the arithmetic–geometric mean in complete_elliptic (its error squares every step).
+AGM_STEPS = 10
+
+
+def complete_elliptic(m):
+    """(K(m), E(m)), the complete elliptic integrals of parameter m = k² ∈ [0, 1), by the arithmetic–
+    geometric mean: a, b, c = 1, √(1 − m), √m; a, b, c ← (a + b)/2, √(ab), (a − b)/2 until c = 0;
+    K = π/(2a), E = K (1 − Σ_n 2^(n−1) c_n²) (Abramowitz & Stegun 17.6). Quadratic convergence: 6
+    steps reach rounding for m ≤ 0.99; AGM_STEPS = 10 covers m up to 1 − 1e-12."""
+    a, b, c = 1.0, np.sqrt(1.0 - m), np.sqrt(m)
+    total, power = 0.5 * c * c, 0.5
+    for _ in range(AGM_STEPS):
+        a, b, c = 0.5 * (a + b), np.sqrt(a * b), 0.5 * (a - b)
+        power *= 2.0
+        total += power * c * c
+    k = np.pi / (2.0 * a)
+    return k, k * (1.0 - total)
 
 
 def _k2_over_B(aspect, nu):
@@ -36,7 +51,8 @@ def _k2_over_B(aspect, nu):
     if k2 < PENNY_SERIES:
         # k²/B from E, K to O(k⁴): B = (π/2)[k²(1 − ν/2) − k⁴(1/4 + ν/16)] (→ 4/(π(2−ν)) at b = a)
         return (2.0 / np.pi) / ((1.0 - nu / 2.0) - k2 * (0.25 + nu / 16.0))
-    return k2 / ((k2 - nu) * ellipe(k2) + nu * aspect ** 2 * ellipk(k2))
+    K, E = complete_elliptic(k2)
+    return k2 / ((k2 - nu) * E + nu * aspect ** 2 * K)
 
 
 def static_sif(beta, aspect, nu, tau=1.0):
@@ -68,6 +84,8 @@ def tip_factors(m, n=8000):
     (finite part of ∫ dξ/(x − ξ)² over element j), H u = −1 has the exact solution √(1 − x²)/π.
     The error of ρ_k is O(1/n); Richardson extrapolation over n and 2n.
     """
+    from scipy.linalg import solve_toeplitz      # here: only piecewise constants' tip estimator needs it
+
     def ratios(n):
         h = 2.0 / n
         dist = np.arange(n) * h

@@ -11,8 +11,10 @@ PENNY = str(REPO_ROOT / "cases" / "penny.yaml")
 ELLIPSE = str(REPO_ROOT / "cases" / "ellipse_a2.yaml")
 FRICTION = str(REPO_ROOT / "cases" / "penny_friction.yaml")
 # ../shared/reference/README.md (independent spectral Galerkin values): (K_II at β = 0, K_III at β = 90°).
-REFERENCE = {(PENNY, 5.0): (0.48147, 0.91758), (ELLIPSE, 3.0): (1.16863, 1.29633)}
-# The bound for the default setting; measured −0.012 / +0.019 % (penny, 5) and ≤ 0.01 % (a/b = 2, 3).
+# n_front auto: 40 (penny, 2), 72 (penny, 5), 48 (a/b = 2, 3).
+REFERENCE = {(PENNY, 2.0): (1.23556, 1.17948), (PENNY, 5.0): (0.48147, 0.91758), (ELLIPSE, 3.0): (1.16863, 1.29633)}
+# The bound for the default setting; measured −0.002 / −0.003 % (penny, 2), −0.019 / +0.006 %
+# (penny, 5) and ≤ 0.002 % (a/b = 2, 3).
 REF_TOL = 1e-3
 # Friction, n_front 40 with 4 harmonics at k2a = 1.5 (harmonics 1 and 3 assembled, 5 and 7 closed):
 # rank counts, builds and symmetries differ by LU rounding and the loop's stop at 1e-11.

@@ -45,14 +45,15 @@ def test_memory_estimate_matches_measured_peaks():
 
 
 def test_memory_estimate_matches_measured_peaks_of_the_default_family():
-    """sqrt_quadratic (numba loaded), complex, 2 ranks, no contact, `/usr/bin/time -v` of the CLI run:
-    0.2545 GB (cases/penny.yaml, k2a = 1), 0.2487 GB (cases/ellipse_a2.yaml, k2a = 6); covered, overstated
-    by at most 25 %."""
-    for name, k2a, measured in (("penny.yaml", 1.0, 0.2545e9), ("ellipse_a2.yaml", 6.0, 0.2487e9)):
-        case = casemod.validate(yaml.safe_load((REPO_ROOT / "cases" / name).read_text()))
-        case["load"]["k2a"] = k2a
+    """sqrt_quadratic (numba loaded), complex, 2 ranks, no contact, `/usr/bin/time -v` of the CLI run (the
+    largest of 3–5 runs): 0.212 GB (cases/penny.yaml, k2a = 1: n_front auto 40), 0.239 GB
+    (cases/ellipse_a2.yaml, k2a = 6: 72); covered, overstated by at most 25 %."""
+    for name, k2a, measured in (("penny.yaml", 1.0, 0.212e9), ("ellipse_a2.yaml", 6.0, 0.239e9)):
+        raw = yaml.safe_load((REPO_ROOT / "cases" / name).read_text())
+        raw["load"]["k2a"] = k2a                   # before validation: n_front auto follows k2a
+        case = casemod.validate(raw)
         est = memory.estimate(case, meshmod.build(case), ranks=2)["per_rank"]
-        assert measured <= est <= 1.25 * measured, (name, est)
+        assert measured <= est <= 1.25 * measured, (name, case["mesh"]["n_front"], est)
 
 
 def test_memory_estimate_covers_a_contact_run():

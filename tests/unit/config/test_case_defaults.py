@@ -101,6 +101,24 @@ def test_auto_follows_the_element_family(element, want):
         assert case["solver"]["sif_rows"] == 0 and case["mesh"]["richardson_n_front"] == 0
 
 
+@pytest.mark.parametrize("b, k2a, want", [(1.0, 0.0, 40), (1.0, 1.0, 40), (1.0, 3.0, 48), (1.0, 4.5, 64),
+                                          (1.0, 6.0, 72), (0.5, 1.0, 48), (0.5, 5.0, 56), (0.5, 6.0, 72)])
+def test_sqrt_quadratic_n_front_auto_follows_the_wavelength_without_contact(b, k2a, want):
+    """No contact: the smallest of WAVELENGTH_N_FRONTS the band admits (a/b = 2: 48) with >= 12 elements
+    per shear wavelength at k2a, else the family's 72; given n_front and contact keep theirs."""
+    from bie_mpi.bem import mesh as meshmod
+    from bie_mpi.config.schema import WAVELENGTH_PPW
+    raw = minimal()
+    raw["crack"]["b"], raw["load"]["k2a"], raw["mesh"] = b, k2a, {"element": "sqrt_quadratic"}
+    case = validate(copy.deepcopy(raw))
+    assert case["mesh"]["n_front"] == want
+    if want < 72:
+        assert meshmod.build(case).points_per_wavelength(k2a) >= WAVELENGTH_PPW
+    assert validate({**copy.deepcopy(raw), "mesh": {"element": "sqrt_quadratic", "n_front": 96}})["mesh"]["n_front"] == 96
+    raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0}
+    assert validate(raw)["mesh"]["n_front"] == 72
+
+
 @pytest.mark.parametrize("mesh, solver, start", [
     ({"element": "sqrt_quadratic", "richardson_n_front": 48}, {}, "mesh.richardson_n_front = 48: only for mesh.element = constant"),
     ({"element": "sqrt_quadratic"}, {"sif_rows": 2}, "solver.sif_rows = 2: only for mesh.element = constant"),

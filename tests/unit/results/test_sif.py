@@ -170,3 +170,15 @@ def test_even_extrapolate_uses_the_two_nearest_samples():
     x = np.array([0.5, 0.1, 0.2, 0.9])
     y = np.array([100.0, 1.0 + 0.01, 1.0 + 0.04, -50.0])   # only x = 0.1, 0.2 lie on 1 + x²
     assert abs(even_extrapolate(x, y, 0.0) - 1.0) < EXTRAP_TOL
+
+
+def test_complete_elliptic_against_scipy():
+    """The AGM's K(m), E(m) (static SIFs of Kassir–Sih) against scipy.special over the parameters a crack
+    meets (a/b up to 1000: m = 1 − 1e-6), and its limits K(0) = E(0) = π/2; bound a few roundings."""
+    from scipy.special import ellipe, ellipk
+    from bie_mpi.results.sif import complete_elliptic
+    m = np.concatenate([np.linspace(0.0, 0.999, 101), [1 - 1e-6, 1 - 1e-9]])
+    K, E = np.vectorize(complete_elliptic)(m)
+    assert np.max(np.abs(K / ellipk(m) - 1)) < 1e-14
+    assert np.max(np.abs(E / ellipe(m) - 1)) < 1e-14
+    assert complete_elliptic(0.0) == (np.pi / 2, np.pi / 2)
