@@ -1,7 +1,8 @@
 # Penny-shaped crack (a = b) under a normally incident SV wave, no contact: the seed's Figs 3-4,
 # curve 1, at one frequency. Material of the seed's §4. Lengths in m, stresses in Pa.
-# The default setting: Δu = w·φ with φ quadratic per element (w = √(1 − x1²/a² − x2²/b²)), 72
-# front elements, one ring, equal front pieces (auto), K read from φ at the front on one mesh.
+# The default setting: Δu = w·φ with φ quadratic per element (w = √(1 − x1²/a² − x2²/b²)), front
+# elements by the wavelength (auto: the coarsest of 40-64 with >= 12 per shear wavelength at k2a, else 72;
+# here 40), one ring, equal front pieces, K read from φ at the front on one mesh.
 # Measured against the exact static values and the independent values of ../shared/reference for
 # 0 <= k2a <= 6, a/b = 1 and 2: |error| <= 0.1 % (README, "Accuracy"; docs/performance.md).
 # The first version's setting: --set mesh.element=constant (n_front 256 with the two-mesh extrapolation).

@@ -1,5 +1,5 @@
 # The no-contact curves of the seed's Figs 3-6 in the default setting of cases/penny.yaml
-# (mesh.element sqrt_quadratic, one mesh of 72 front elements):
+# (mesh.element sqrt_quadratic, one mesh, n_front auto: 40-72 by the wavelength at each k2a):
 # |K_II/K_st| at beta = 0 and |K_III/K_st| at beta = 90 deg against k2a, a/b = 1 and 2.
 #   python -m bie_mpi.sweep list jobs/seed_no_contact.yaml --dry-run
 #   python -m bie_mpi.sweep run jobs/seed_no_contact.yaml --jobs 1 --ranks 2
