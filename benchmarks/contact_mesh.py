@@ -5,7 +5,7 @@
 Two studies, max over the period of |K_II/K_st|(β = 0), |K_III/K_st|(β = 90°), tip estimator on 2 and 4 rows:
   fixed    k2a = 5, 2 odd harmonics (k = 1, 3) assembled on every mesh (contact.min_ppw = 0): a clean
            mesh sequence; the two-mesh extrapolation 176 → 256 against Richardson (order 1) over
-           256/384 — why mesh.richardson_n_front is refused with contact (~4 min);
+           256/384 — why the first version refused its two-mesh extrapolation with contact (~4 min);
   default  k2a = 3 and 5, the default 16 harmonics and contact.min_ppw = 10: what the seed sweep's
            mesh (176) buys against 256 and 384, where the set of assembled harmonics grows with the
            mesh (the rest take the impedance closure) (~10 min).
@@ -22,16 +22,16 @@ from mpi4py import MPI  # noqa: E402
 
 from bie_mpi import config  # noqa: E402
 from bie_mpi.solvers import friction  # noqa: E402
-from bie_mpi.results import richardson  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.results.sif import FrontStations  # noqa: E402
 import harness  # noqa: E402
 
 G, SHAPES, ROWS = 0.3, (1.0, 0.5), (2, 4)
-# The meshes: the default n_front, the coarse mesh of its two-mesh extrapolation without contact
-# (config.auto_coarse; also the seed sweep's mesh) and a finer one for the reference.
-DEFAULT_MESH = config.default("mesh", "n_front")
-COARSE_MESH, FINE_MESH = config.auto_coarse(DEFAULT_MESH), 384
+# The meshes (piecewise constants, the family of a case without mesh.element): their auto n_front, the
+# coarse mesh of the first version's two-mesh extrapolation (11/16 of it, the first seed sweep's mesh)
+# and a finer one for the reference.
+DEFAULT_MESH = 256
+COARSE_MESH, FINE_MESH = 176, 384
 MESHES = (COARSE_MESH, DEFAULT_MESH, FINE_MESH)
 # study: (k2a values, odd harmonics, contact.min_ppw); "default" at the contact defaults.
 STUDIES = {"fixed": ((5.0,), 2, 0.0),
@@ -65,8 +65,9 @@ def solve(study, k2a, aspect, n_front, comm):
 
 
 def extrapolated(v, coarse, fine):
-    """Richardson (order 1) of both SIF ratios over the meshes n_front = coarse and fine."""
-    return [richardson.extrapolate(v[fine][i], v[coarse][i], fine, coarse) for i in (0, 1)]
+    """Richardson (order 1, h = 1/n_front) of both SIF ratios over the meshes n_front = coarse and fine:
+    K_f + (K_f − K_c) h_f/(h_c − h_f)."""
+    return [v[fine][i] + (v[fine][i] - v[coarse][i]) * coarse / (fine - coarse) for i in (0, 1)]
 
 
 def summary(runs):

@@ -30,9 +30,10 @@ REF = {1: (1.14264, 1.13711, 1.05575, 1.07785), 2: (1.23556, 1.17948, 1.15484, 1
        5: (0.48147, 0.91758, 0.81682, 0.57707), 6: (0.36253, 0.54039, 0.63206, 0.49300)}
 SHAPES = ((1.0, "penny", 0), (0.5, "a/b = 2", 2))
 # (label, overrides): the first version's default, its single meshes, and the new families.
-SETTINGS = [("constant 256+176", {"mesh.element": "constant"}),
-            ("constant 176", {"mesh.element": "constant", "mesh.n_front": 176, "mesh.richardson_n_front": 0}),
-            ("constant 256", {"mesh.element": "constant", "mesh.n_front": 256, "mesh.richardson_n_front": 0})]
+# "constant 256+176" in the JSON is the first version's default, measured before its two-mesh
+# extrapolation was retired (mesh.richardson_n_front); a rerun keeps that record and skips it.
+SETTINGS = [("constant 176", {"mesh.element": "constant", "mesh.n_front": 176}),
+            ("constant 256", {"mesh.element": "constant", "mesh.n_front": 256})]
 SETTINGS += [(f"sqrt_constant {n}", {"mesh.element": "sqrt_constant", "mesh.n_front": n}) for n in (64, 128)]
 SETTINGS += [(f"sqrt_quadratic {n}", {"mesh.element": "sqrt_quadratic", "mesh.n_front": n})
              for n in (40, 48, 56, 64, 72, 80, 96)]

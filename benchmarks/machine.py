@@ -46,9 +46,9 @@ WORKER_TIMEOUT = 3600
 
 
 def _case(n_front, symmetry, aspect, k2a, harmonics, g, out):
-    """(no-contact case, contact case) of the benchmark at one mesh (one mesh: richardson_n_front 0)."""
+    """(no-contact case, contact case) of the benchmark at one mesh."""
     from bie_mpi import config
-    keys = dict(mesh={"n_front": n_front, "richardson_n_front": 0}, solver={"symmetry": symmetry}, output={"path": out})
+    keys = dict(mesh={"n_front": n_front}, solver={"symmetry": symmetry}, output={"path": out})
     return (config.build_case(aspect, k2a, **keys),
             config.build_case(aspect, k2a, friction=g, contact={"harmonics": harmonics}, **keys))
 

@@ -29,7 +29,7 @@ BAND_RINGS = 4
 
 def make_case(aspect, k2a, n_front, method="tip"):
     """One mesh (no two-mesh extrapolation) of the refinement sequence, SIFs by `method`."""
-    return config.build_case(aspect, k2a, mesh={"n_front": n_front, "band_rings": BAND_RINGS, "richardson_n_front": 0},
+    return config.build_case(aspect, k2a, mesh={"n_front": n_front, "band_rings": BAND_RINGS},
                              solver={"sif_method": method})
 
 

@@ -45,7 +45,7 @@ STUDY_HARMONICS = 4
 
 def make_case(n_front, k2a, symmetry="quarter", harmonics=None):
     """The penny on one mesh (no two-mesh extrapolation); with `harmonics`, a contact case."""
-    keys = dict(mesh={"n_front": n_front, "richardson_n_front": 0}, solver={"symmetry": symmetry})
+    keys = dict(mesh={"n_front": n_front}, solver={"symmetry": symmetry})
     if harmonics:
         return config.build_case(1.0, k2a, friction=harness.CASE_FRICTION, contact={"harmonics": harmonics}, **keys)
     return config.build_case(1.0, k2a, **keys)

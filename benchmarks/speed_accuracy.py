@@ -101,7 +101,7 @@ def key(c):
 
 def make_case(c):
     """The case of one run configuration: the knob's key set, every other key at its default."""
-    mesh = {"n_front": c["n_front"], "richardson_n_front": 0}
+    mesh = {"n_front": c["n_front"]}
     mesh.update({k: c[k] for k in ("front_ratio", "front_grading") if k in c})
     solver = {"kernel": c["kernel"]} if "kernel" in c else {}
     if c["knob"] == "harmonics":

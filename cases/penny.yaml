@@ -5,7 +5,7 @@
 # here 40), one ring, equal front pieces, K read from φ at the front on one mesh.
 # Measured against the exact static values and the independent values of ../shared/reference for
 # 0 <= k2a <= 6, a/b = 1 and 2: |error| <= 0.1 % (README, "Accuracy"; docs/performance.md).
-# The first version's setting: --set mesh.element=constant (n_front 256 with the two-mesh extrapolation).
+# The first version's family: --set mesh.element=constant (one mesh of 256; its two-mesh extrapolation is retired).
 material: {E: 200.0e9, nu: 0.25, rho: 7800.0}
 crack: {a: 1.0, b: 1.0}
 load: {k2a: 1.0, tau: 1.0}        # k2a = shear wave number x a (0 = static); tau = face traction amplitude

@@ -1,13 +1,13 @@
 """One run's output file (`python -m bie_mpi CASE.yaml`) as plot_front.py and plot_history.py read it:
 the stored case, whether the mesh is a quarter, the front stations and the unfolding of a quarter's
-front values to the whole front (the signs of bie_mpi.results.richardson.unfold, in degrees: K_II even
+front values to the whole front (the signs of bie_mpi.results.result.unfold, in degrees: K_II even
 about beta = 0 and odd about 90 deg, K_III the reverse; magnitudes and ratios even about both)."""
 import numpy as np
 
 from h5input import InputError, open_h5  # first: puts the source tree's bie_mpi on sys.path
 
 SIF_DATA = ("beta_deg", "KII_over_static", "KIII_over_static", "KII_static", "KIII_static")
-KII, KIII = 0, 1   # the components of richardson.unfold
+KII, KIII = 0, 1   # the components of result.unfold
 
 
 def open_run(path):
@@ -54,9 +54,9 @@ def is_quarter(f, case):
 def whole_front(beta_deg, values, quarter, component=None):
     """(β in degrees on [0, 360), values (..., M')) of stations and values (..., M) of one run: a
     quarter's unfolded to its images β, −β, 180° − β, 180° + β with the signs of `component` (KII or
-    KIII: richardson.UNFOLD, the table richardson.unfold uses; None: an even quantity such as a
+    KIII: result.UNFOLD, the table result.unfold uses; None: an even quantity such as a
     magnitude or a ratio to the static magnitude), a whole front's sorted."""
-    from bie_mpi.results.richardson import UNFOLD
+    from bie_mpi.results.result import UNFOLD
     beta = np.asarray(beta_deg, dtype=float)
     values = np.asarray(values)
     if quarter:

@@ -24,21 +24,18 @@ ORDER = 1.0
 HARMONICS_ORDER = 2.0
 
 
-def default_setting(**mesh):
-    """The resolved default no-contact case (penny, mesh keys `mesh` given) as the chart names it:
-    n_front, the coarse mesh of its two-mesh extrapolation (0: one mesh), the estimator (as the
-    benchmark's JSON names it) and its text."""
-    case = config.build_case(mesh=mesh)
-    method, rows = case["solver"]["sif_method"], case["solver"]["sif_rows"]
-    return {"n_front": case["mesh"]["n_front"], "coarse": case["mesh"]["richardson_n_front"],
-            "estimator": f"{method}{rows}", "text": f"{method} {rows} rows"}
+def setting(n_front, coarse, rows):
+    """A piecewise-constant setting as the chart names it: n_front, the coarse mesh of its two-mesh
+    extrapolation (0: one mesh), the estimator (as the benchmark's JSON names it) and its text."""
+    return {"n_front": n_front, "coarse": coarse, "estimator": f"tip{rows}", "text": f"tip {rows} rows"}
 
 
-# The default no-contact setting (mesh.richardson_n_front and solver.sif_rows auto): the SIFs of
-# n_front 256 extrapolated with 176, tip estimator on 2 rows — drawn as the star.
-RICHARDSON = default_setting()
-# One mesh (mesh.richardson_n_front 0, what friction runs use): n_front 256, tip on 4 rows — the diamond.
-ONE_MESH = default_setting(richardson_n_front=0)
+# The first version's default no-contact setting (its mesh.richardson_n_front and solver.sif_rows
+# auto, retired with the two-mesh extrapolation): n_front 256 extrapolated with 176, tip estimator on
+# 2 rows — drawn as the star; here the extrapolation of the benchmark's one-mesh runs.
+RICHARDSON = setting(256, 176, 2)
+# One mesh (piecewise constants' auto now, and what their friction runs use): n_front 256, tip on 4 rows — the diamond.
+ONE_MESH = setting(256, 0, 4)
 
 
 def sweep_n_front(path=SEED_SWEEP):

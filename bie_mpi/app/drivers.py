@@ -1,9 +1,7 @@
 """The solve drivers: one case from the resolved case dict to the HDF5 file.
 
 No contact (seed curve 1): one harmonic; the operator at ω = k2a·c2/a is assembled once (rows
-split over the ranks), factorised once and solved for the uniform shear load; with
-mesh.richardson_n_front the same on a coarser mesh afterwards, and the SIFs extrapolated from both
-(results.richardson).
+split over the ranks), factorised once and solved for the uniform shear load.
 Contact (seed §4): the faces pressed by q_n interact by Coulomb friction; odd harmonics
 k = 1, 3, … are each factorised once (solvers.harmonics) and rank 0 runs the projection loop
 (solvers.friction).
@@ -52,17 +50,10 @@ def free_solve(st, comm):
 
 
 def no_contact(st, comm):
-    """(result groups on rank 0, timing): the faces free of each other, one or two meshes."""
+    """(result groups on rank 0, timing): the faces free of each other."""
     du, timing = free_solve(st, comm)
-    du_coarse = None
-    if st.coarse is not None:
-        log(comm, f"Richardson extrapolation: coarse mesh n_front = {st.coarse.case['mesh']['n_front']}, "
-                  f"{st.coarse.mesh.n} elements")
-        t0 = time.perf_counter()
-        du_coarse = free_solve(st.coarse, comm)[0]
-        timing["richardson_coarse"] = time.perf_counter() - t0
     with event("BIE_SIFs"):
-        groups = no_contact_groups(st, du, du_coarse)
+        groups = no_contact_groups(st, du)
     return groups, timing
 
 

@@ -10,7 +10,6 @@ from ..bem.material import Material
 from ..bem import rays
 from ..bem.basis import FAMILY_DEGREE, Basis
 from ..bem.operator import Operator
-from ..results import richardson
 from ..results.groups import ratio_to_static
 from ..results.sif import FrontStations, FrontValues, at_front, static_sif
 from ..solvers import friction
@@ -46,7 +45,6 @@ class Setting:
         self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
         self.kept_static = static_cache is not None
         self.static_cache = static_cache if self.kept_static else ({} if case["contact"] is not None else None)
-        self.coarse = self._coarse_setting()
 
     def _basis(self):
         """The family's basis; on the whole crack the mirrored quadrant basis (Basis.mirrored)."""
@@ -54,17 +52,6 @@ class Setting:
             return Basis(self.mesh, self.degree)
         quarter = meshmod.build({**self.case, "solver": {**self.sv, "symmetry": "quarter"}})
         return Basis.mirrored(Basis(quarter, self.degree))
-
-    def _coarse_setting(self):
-        """The Setting of the coarse mesh of the Richardson extrapolation (None when off)."""
-        coarse = config.coarse_case(self.case)
-        if coarse is None:
-            return None
-        try:
-            return Setting(coarse)
-        except meshmod.MeshError as exc:
-            raise meshmod.MeshError(f"mesh.richardson_n_front = {coarse['mesh']['n_front']}: "
-                                    f"the coarse mesh: {exc}") from None
 
     def release_static(self):
         """Free the shared static rows once every harmonic is assembled (unless the caller keeps them)."""
@@ -96,13 +83,6 @@ class Setting:
         """Complex (K_II, K_III) at the sorted stations from Δu (..., N, 2)."""
         k_ii, k_iii = self.stations.sif(du, self.mat.nu, self.sv["sif_method"])
         return k_ii[..., self.order], k_iii[..., self.order]
-
-    def extrapolated(self, k_fine, k_coarse):
-        """(K_II, K_III) at the stations, Richardson-extrapolated from this mesh's and the coarse mesh's."""
-        n_f, n_c = self.case["mesh"]["n_front"], self.coarse.case["mesh"]["n_front"]
-        return tuple(richardson.extrapolate(
-            k_fine[i], richardson.front_interpolate(self.coarse.beta, k_coarse[i], self.beta, self.mesh.quarter, i),
-            n_f, n_c) for i in (0, 1))
 
     def at_front(self, r_ii, r_iii):
         """(r_ii at β = 0, r_iii at β = 90°) from values at the sorted stations (results.sif.at_front)."""

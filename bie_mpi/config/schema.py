@@ -37,13 +37,13 @@ FAMILY_AUTO = {
 WAVELENGTH_N_FRONTS = {"sqrt_quadratic": (40, 48, 56, 64)}
 WAVELENGTH_PPW = 12.0
 
-# mesh.richardson_n_front: auto turns the two-mesh extrapolation on without contact from this
-# n_front up, with the coarse mesh at AUTO_COARSE of it (176 for 256; measured: docs/performance.md,
-# "Two-mesh default"). Coarser pairs are not asymptotic enough to extrapolate (and with friction no
-# pair is: benchmarks/contact_mesh.py); nor is a coarse mesh too coarse for the band
-# (bem.mesh.min_n_front): then auto is one mesh.
-AUTO_MIN_N_FRONT = 256
-AUTO_COARSE = 11 / 16
+# Keys of earlier versions that are gone, and why (a case naming one is refused with this reason).
+# mesh.richardson_n_front extrapolated piecewise constants from two meshes (≤ 0.35 % for k2a ≤ 6 at
+# 6.5 s per frequency); one mesh of the default family is within 0.1 % at 0.3-1.2 s, and works with
+# friction, where no pair of meshes extrapolated (README, "Element families"; docs/performance.md).
+RETIRED = {("mesh", "richardson_n_front"): "retired with the two-mesh extrapolation of piecewise constants: "
+                                           "one mesh of mesh.element = sqrt_quadratic is within 0.1 % (README, "
+                                           "\"Element families\"); remove the key"}
 
 # n_front = 4096 is ~356 000 quarter elements, a dense matrix of ~8 TB: far beyond any run this
 # solver is for, and the largest mesh rank 0 still builds in seconds to tens of seconds before the
@@ -94,9 +94,6 @@ SCHEMA = {
         "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
         "front_grading": (AUTO, float, lambda v: 0.0 <= v <= 2.0,
                           "auto or exponent α of the curvature grading of the front pieces (length ∝ κ^−α), 0..2"),
-        "richardson_n_front": (AUTO, int, lambda v: v == 0 or (16 <= v <= MAX_N_FRONT and v % 4 == 0),
-                               "auto, 0 (off) or n_front of a coarser mesh whose SIFs extrapolate the main mesh's: "
-                               "a multiple of 4, 16..mesh.n_front − 4"),
     },
     "solver": {
         "symmetry": ("quarter", str, lambda v: v in ("quarter", "full"), "quarter | full"),

@@ -1,17 +1,12 @@
 """Validation of a parsed case against the schema: one-line CaseError naming the key, the value
-and what is allowed; defaults filled in and `auto` resolved (the two-mesh extrapolation, SIF rows).
+and what is allowed; defaults filled in and `auto` resolved (the family's mesh, SIF rows).
 """
 import difflib
 import math
 
 from ..bem import mesh as meshmod
-from .schema import (AUTO, AUTO_COARSE, AUTO_MIN_N_FRONT, CONTACT, FAMILY_AUTO, REQUIRED, SCHEMA,
-                     WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
-
-
-def auto_coarse(n_front):
-    """The coarse n_front that mesh.richardson_n_front = auto gives without contact (0 = one mesh)."""
-    return 4 * round(AUTO_COARSE * n_front / 4) if n_front >= AUTO_MIN_N_FRONT else 0
+from .schema import (AUTO, CONTACT, FAMILY_AUTO, REQUIRED, RETIRED, SCHEMA, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW,
+                     CaseError)
 
 
 def wavelength_n_front(case):
@@ -28,10 +23,9 @@ def wavelength_n_front(case):
 
 
 def _resolve_auto(case, as_contact):
-    """Replace `auto`: the mesh and min_ppw of the element family (schema.FAMILY_AUTO); for piecewise
-    constants two meshes (coarse auto_coarse) without contact when the coarse mesh admits the
-    band (mesh.min_n_front; else one mesh), the tip fit on 2 rows with two meshes and on 4 with one
-    (each the most accurate in docs/figures/speed_accuracy.png)."""
+    """Replace `auto`: the mesh and min_ppw of the element family (schema.FAMILY_AUTO; without contact
+    the default family's n_front by the wavelength, wavelength_n_front); for piecewise constants the
+    tip fit on min(4, band_rings) rows (the most accurate one-mesh fit in docs/figures/speed_accuracy.png)."""
     mesh, solver = case["mesh"], case["solver"]
     family = FAMILY_AUTO[mesh["element"]]
     adapt = mesh["n_front"] == AUTO and mesh["element"] in WAVELENGTH_N_FRONTS and case["contact"] is None and not as_contact
@@ -43,26 +37,10 @@ def _resolve_auto(case, as_contact):
     if case["contact"] is not None and case["contact"]["min_ppw"] == AUTO:
         case["contact"]["min_ppw"] = family["min_ppw"]
     if mesh["element"] != "constant":
-        # the √-weighted families read the SIFs from φ at the front (results.sif.FrontValues): no fit
-        # over rows, and one mesh (their SIFs converge like h³, too fast for the order-1 extrapolation)
-        mesh["richardson_n_front"] = 0 if mesh["richardson_n_front"] == AUTO else mesh["richardson_n_front"]
+        # the √-weighted families read the SIFs from φ at the front (results.sif.FrontValues): no fit over rows
         solver["sif_rows"] = 0 if solver["sif_rows"] == AUTO else solver["sif_rows"]
-    if mesh["richardson_n_front"] == AUTO:
-        coarse = 0 if as_contact else auto_coarse(mesh["n_front"])
-        aspect = case["crack"]["b"] / case["crack"]["a"]
-        if coarse and coarse < meshmod.min_n_front(aspect, mesh["band_rings"], mesh["front_ratio"]):
-            coarse = 0
-        mesh["richardson_n_front"] = coarse
     if solver["sif_rows"] == AUTO:
-        solver["sif_rows"] = 2 if mesh["richardson_n_front"] else min(4, mesh["band_rings"])
-
-
-def coarse_case(case):
-    """The case of the coarse mesh of mesh.richardson_n_front (None when it is 0)."""
-    n_front = case["mesh"]["richardson_n_front"]
-    if not n_front:
-        return None
-    return {**case, "mesh": {**case["mesh"], "n_front": n_front, "richardson_n_front": 0}}
+        solver["sif_rows"] = min(4, mesh["band_rings"])
 
 
 # contact.error_estimate: refine refines the mesh by this factor in n_front (app.estimate).
@@ -157,6 +135,8 @@ def validate(raw, as_contact=False):
         if not isinstance(given, dict):
             raise CaseError(f"{sec} = {short_repr(given)}: must be a mapping with keys {', '.join(spec)}")
         for key in given:
+            if (sec, key) in RETIRED:
+                raise CaseError(f"{sec}.{key}: {RETIRED[sec, key]}")
             if key not in spec:
                 raise CaseError(f"{sec}.{key_name(key)}: unknown key{_suggest(key, spec)}; allowed: {', '.join(spec)}")
         case[sec] = {}
@@ -172,23 +152,15 @@ def validate(raw, as_contact=False):
     _resolve_auto(case, as_contact or case["contact"] is not None)
     rows, rings = case["solver"]["sif_rows"], case["mesh"]["band_rings"]
     element = case["mesh"]["element"]
-    if element != "constant" and (rows or case["mesh"]["richardson_n_front"]):
-        key = "solver.sif_rows" if rows else "mesh.richardson_n_front"
-        raise CaseError(f"{key} = {rows or case['mesh']['richardson_n_front']}: only for mesh.element = constant "
-                        f"(mesh.element = {element} reads the SIFs from φ at the front, on one mesh); use auto")
+    if element != "constant" and rows:
+        raise CaseError(f"solver.sif_rows = {rows}: only for mesh.element = constant "
+                        f"(mesh.element = {element} reads the SIFs from φ at the front); use auto")
     if element == "constant" and rows == 0:
         raise CaseError("solver.sif_rows = 0: mesh.element = constant needs 2..8 rows for its SIF fit (or auto)")
     if element == "constant" and rings < 2:
         raise CaseError(f"mesh.band_rings = {rings}: must be >= 2 for mesh.element = constant (the SIF fit reads 2 rows)")
     if rows > rings:
         raise CaseError(f"solver.sif_rows = {rows}: must be <= mesh.band_rings = {rings} (the SIF reads band rows)")
-    coarse = case["mesh"]["richardson_n_front"]
-    if coarse and coarse >= case["mesh"]["n_front"]:
-        raise CaseError(f"mesh.richardson_n_front = {coarse}: must be < mesh.n_front = {case['mesh']['n_front']} "
-                        f"(the coarser of the two meshes), or 0 (off)")
-    if coarse and case["contact"] is not None:
-        raise CaseError(f"mesh.richardson_n_front = {coarse}: only for contact: null (friction runs do not "
-                        f"converge regularly enough in the mesh to extrapolate); use 0")
     if case["crack"]["b"] > case["crack"]["a"]:
         raise CaseError(f"crack.b = {case['crack']['b']!r}: must be <= crack.a = {case['crack']['a']!r} (a is the major semi-axis)")
     return case

@@ -28,8 +28,7 @@ def sif_group(st, r_ii, r_iii, data):
     """/sif: K datasets (units τ√a in, Pa √m out), the ratios r at the stations and their front values."""
     at_0, at_90 = st.at_front(r_ii, r_iii)
     attrs = {"KII_max_over_static_beta0": at_0, "KIII_max_over_static_beta90": at_90,
-             "method": st.sv["sif_method"] if st.basis is None else "phi_at_front", "rows": st.sv["sif_rows"],
-             "richardson_n_front": st.case["mesh"]["richardson_n_front"]}
+             "method": st.sv["sif_method"] if st.basis is None else "phi_at_front", "rows": st.sv["sif_rows"]}
     root_a = st.tau * np.sqrt(st.a)
     data = {k: v * root_a if k.startswith("K") else v for k, v in data.items()}
     data.update({"beta_deg": np.degrees(st.beta), "KII_static": st.static[0] * root_a,
@@ -43,14 +42,10 @@ def mesh_group(st):
             {"quarter": m.quarter, "element": st.case["mesh"]["element"], "points_per_element": st.n // m.n})
 
 
-def no_contact_groups(st, du, du_coarse=None):
-    """Result groups of the no-contact solution Δu (N, 2) (units τa/μ); with the coarse mesh's Δu the
-    SIFs are extrapolated (KII, KIII) and the main mesh's own kept (KII_mesh, KIII_mesh)."""
+def no_contact_groups(st, du):
+    """Result groups of the no-contact solution Δu (N, 2) (units τa/μ)."""
     k_ii, k_iii = st.sif(du)
     data = {"KII": k_ii, "KIII": k_iii}
-    if du_coarse is not None:
-        k_ii, k_iii = st.extrapolated((k_ii, k_iii), st.coarse.sif(du_coarse))
-        data = {"KII": k_ii, "KIII": k_iii, "KII_mesh": data["KII"], "KIII_mesh": data["KIII"]}
     return {"mesh": mesh_group(st),
             "solution": ({"du": du * st.du_scale}, {"omega": st.omega, "k2a": st.k2a}),
             "sif": sif_group(st, ratio_to_static(k_ii, st.static[0]), ratio_to_static(k_iii, st.static[1]), data)}

@@ -46,10 +46,8 @@ DATASETS = {
                                      "Δu(t) / static Δu1 at the crack centre (exact, same load)"),
     # /sif
     "beta_deg": Entry(("beta",), "deg", "front station β"),
-    "KII": Entry(("beta",), _K, f"complex amplitude of K_II {_STATIONS} (two-mesh extrapolated with richardson_n_front)"),
-    "KIII": Entry(("beta",), _K, f"complex amplitude of K_III {_STATIONS} (two-mesh extrapolated with richardson_n_front)"),
-    "KII_mesh": Entry(("beta",), _K, f"complex amplitude of K_II {_STATIONS}, main mesh alone"),
-    "KIII_mesh": Entry(("beta",), _K, f"complex amplitude of K_III {_STATIONS}, main mesh alone"),
+    "KII": Entry(("beta",), _K, f"complex amplitude of K_II {_STATIONS}"),
+    "KIII": Entry(("beta",), _K, f"complex amplitude of K_III {_STATIONS}"),
     "KII_static": Entry(("beta",), _K, f"static K_II under the load amplitude {_STATIONS} (exact, Kassir–Sih)"),
     "KIII_static": Entry(("beta",), _K, f"static K_III under the load amplitude {_STATIONS} (exact, Kassir–Sih)"),
     "KII_over_static": Entry(("beta",), "1", f"max over the period |K_II| / |K_II,static| {_STATIONS} (NaN where 0)"),

@@ -5,12 +5,23 @@ results.writer stores (the file layout is documented there), so a Result and its
 same numbers. Fields are SI (K in Pa √m, Δu in m, tractions in Pa, t in s). SIFs are given at the
 solved stations (β in (0°, 90°) for a quarter-symmetry run) and, by `front()`, on the whole front:
 the load's symmetry makes K_II even about β = 0 and odd about 90°, K_III the reverse
-(results.richardson.unfold); the ratios |K|/|K_static| are even about both axes.
+(unfold); the ratios |K|/|K_static| are even about both axes.
 """
 import numpy as np
 import yaml
 
-from .richardson import unfold
+# Signs of (K_II, K_III) at β, −β, π − β, π + β (the images of a quadrant station).
+UNFOLD = ((1.0, 1.0, -1.0, -1.0), (1.0, -1.0, 1.0, -1.0))
+
+
+def unfold(beta, k, component):
+    """Stations of one quadrant (S,) and K (..., S) → the whole front (4S,), sorted in [0, 2π)."""
+    signs = UNFOLD[component]
+    b = np.concatenate([beta, -beta, np.pi - beta, np.pi + beta])
+    v = np.concatenate([s * k for s in signs], axis=-1)
+    b = np.mod(b, 2 * np.pi)
+    order = np.argsort(b)
+    return b[order], v[..., order]
 
 
 class Result:

@@ -2,16 +2,14 @@
 # whose tests below check the behaviour they were written for (cases/ ships the sqrt_quadratic default).
 # Penny-shaped crack (a = b) under a normally incident SV wave, no contact: the seed's Figs 3-4,
 # curve 1, at one frequency. Material of the seed's §4. Lengths in m, stresses in Pa.
-# The default accuracy setting: the SIFs of n_front 256 extrapolated at order 1 in 1/n_front with
-# those of a coarser mesh (richardson_n_front: auto = 176 without contact), read with the tip fit on
-# 2 rows (sif_rows: auto). Measured against the exact static values and the project's converged
-# reference for 0 <= k2a <= 6, a/b = 1 and 2: |error| <= 0.24 %, 3-7 s per frequency on 2 ranks
-# (docs/performance.md, section 2). One mesh instead: --set mesh.richardson_n_front=0.
+# The first version's mesh, one mesh since its two-mesh extrapolation (mesh.richardson_n_front) was
+# retired: n_front 256, the tip fit on 4 rows (sif_rows: auto). Within 0.5 % for k2a <= 3, up to
+# 1.2-1.6 % at k2a 4-6 (docs/performance.md, section 2); the shipped cases/ are within 0.1 %.
 material: {E: 200.0e9, nu: 0.25, rho: 7800.0}
 crack: {a: 1.0, b: 1.0}
 load: {k2a: 1.0, tau: 1.0}        # k2a = shear wave number x a (0 = static); tau = face traction amplitude
 contact: null                     # no contact interaction of the faces
-mesh: {element: constant, n_front: 256, band_rings: 4, front_ratio: 1.0, richardson_n_front: auto}
+mesh: {element: constant, n_front: 256, band_rings: 4, front_ratio: 1.0}
 solver: {symmetry: quarter, sif_method: tip, sif_rows: auto}
 petsc_options: ""
 output: {path: results/penny.h5}

@@ -81,11 +81,8 @@ def bad_cases(tmp):
         "n_front too large": (s("mesh.n_front=8192"), "mesh.n_front = 8192", "beyond MAX_N_FRONT"),
         "band too deep": (s("mesh.band_rings=8"), "mesh.band_rings = 8", "band beyond the curvature limit"),
         "sif_rows > band_rings": (s("solver.sif_rows=6"), "solver.sif_rows = 6", "fit rows outside the band"),
-        "coarse mesh not coarser": (s("mesh.richardson_n_front=64"), "mesh.richardson_n_front = 64: must be <",
-                                    "richardson_n_front = n_front"),
-        "two meshes with contact": ([write_file(tmp, "rc.yaml", GOOD_CASE + CONTACT)] + [
-            "--set", "mesh.richardson_n_front=48"], "mesh.richardson_n_front = 48: only for contact: null (friction runs",
-            "richardson_n_front with friction"),
+        "retired key": (s("mesh.richardson_n_front=64"), "mesh.richardson_n_front: retired with the two-mesh",
+                        "the first version's two-mesh key"),
         "bad PETSc option string": (s("petsc_options='-ksp_type \"gmres'"), "petsc_options", "unbalanced quote"),
         "output not .h5": (s(f"output.path={tmp}/out/result.txt"), "output.path", "result.txt"),
         "output folder is a file": (s(f"output.path={blocker}/out.h5"), "cannot create folder", "parent is a file"),

@@ -45,7 +45,7 @@ def _run(tmp_path, n, name, case, extra=(), scalar="complex"):
 def test_default_no_contact_against_reference(tmp_path, case, k2a):
     data, attrs = _run(tmp_path, 2, "free", case, ["--set", f"load.k2a={k2a}"])
     assert data["element"] == "sqrt_quadratic"
-    assert attrs["method"] == "phi_at_front" and attrs["rows"] == 0 and attrs["richardson_n_front"] == 0
+    assert attrs["method"] == "phi_at_front" and attrs["rows"] == 0
     got = (attrs["KII_max_over_static_beta0"], attrs["KIII_max_over_static_beta90"])
     for g, want in zip(got, REFERENCE[(case, k2a)]):
         assert abs(g / want - 1) < REF_TOL

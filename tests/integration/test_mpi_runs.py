@@ -84,27 +84,6 @@ def test_one_vs_two_ranks(outdir):
     assert a["attrs"]["mpi_size"] == 1 and b["attrs"]["mpi_size"] == 2
 
 
-# --- (a') the two-mesh extrapolation (mesh.richardson_n_front) on 2 ranks -----------------------
-
-def test_richardson_run_combines_its_two_meshes(outdir):
-    """The file of a two-mesh run holds the main mesh's own K (KII_mesh), and its K is the order-1
-    extrapolation of those and of a separate run on the coarse mesh, carried to the same stations."""
-    from bie_mpi.results import richardson
-    two, coarse = str(outdir / "rich.h5"), str(outdir / "rich_coarse.h5")
-    _run_ok(2, two, ("--set", "mesh.richardson_n_front=64", "--set", "solver.sif_rows=2"))
-    _run_ok(2, coarse, ("--set", "mesh.n_front=64", "--set", "solver.sif_rows=2"))
-    plain = read(output(outdir, "c2"))
-    r, c = read(two), read(coarse)
-    assert r["gattrs"]["sif"]["richardson_n_front"] == 64 and plain["gattrs"]["sif"]["richardson_n_front"] == 0
-    assert "sif/KII_mesh" not in plain["data"]
-    assert_agree(r["data"]["solution/du"], plain["data"]["solution/du"], "solution/du (main mesh)")
-    beta, beta_c = np.radians(r["data"]["sif/beta_deg"]), np.radians(c["data"]["sif/beta_deg"])
-    for i, key in enumerate(("KII", "KIII")):
-        k_c = richardson.front_interpolate(beta_c, c["data"][f"sif/{key}"], beta, True, i)
-        want = richardson.extrapolate(r["data"][f"sif/{key}_mesh"], k_c, 96, 64)
-        assert_agree(r["data"][f"sif/{key}"], want, key)
-
-
 # --- (b) real vs complex build -------------------------------------------------------------------
 
 def test_real_vs_complex_build(outdir):

@@ -53,11 +53,10 @@ def test_bad_spec_one_line_exit_2(tmp_path, changes, needle):
 TASK_VS_CASE_TOL = 1e-9
 
 
-def test_two_mesh_task_equals_the_case_run(tmp_path):
-    """mesh.richardson_n_front in a no-contact sweep: the task's SIFs are extrapolated from both
-    meshes exactly as one case run of the same settings does it."""
+def test_no_contact_task_equals_the_case_run(tmp_path):
+    """A no-contact sweep task: its SIFs are those of one case run of the settings it records."""
     spec = dict(TINY, vary={"crack.b": [1.0], "load.k2a": [1.0], "mesh.n_front": [96], "mesh.band_rings": [2],
-                            "solver.sif_rows": [2], "contact.harmonics": [4], "mesh.richardson_n_front": [64]},
+                            "solver.sif_rows": [2], "contact.harmonics": [4]},
                 friction=[None])
     path = write_spec(tmp_path, spec)
     ok(run_sweep("run", path, "--jobs", "1", "--ranks", "1", timeout=SWEEP_TIMEOUT))
@@ -65,7 +64,6 @@ def test_two_mesh_task_equals_the_case_run(tmp_path):
     with h5py.File(task, "r") as f:
         got = {lab: {k: f[f"{lab}/sif"][k][()] for k in f[f"{lab}/sif"]} for lab in ("no_contact",)}
         attrs = {lab: dict(f[f"{lab}/sif"].attrs) for lab in ("no_contact",)}
-    assert attrs["no_contact"]["richardson_n_front"] == 64 and "KII_mesh" in got["no_contact"]
     for lab, keys in (("no_contact", ("KII", "KIII")),):
         case = tmp_path / f"{lab}.yaml"
         text = attrs[lab]["case"]

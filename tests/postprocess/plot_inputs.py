@@ -23,7 +23,7 @@ SCRIPT_TIMEOUT = 120       # one figure: ~2 s here
 MIN_PNG_BYTES = 10_000
 # Small meshes: ~1 s per no-contact run (95 quarter elements), ~1 s quarter / ~5 s whole crack with
 # friction (4 harmonics).
-NO_CONTACT_MESH = {"n_front": 64, "richardson_n_front": 0}
+NO_CONTACT_MESH = {"n_front": 64}
 CONTACT = dict(friction=0.3, mesh={"n_front": 64}, contact={"harmonics": 4})
 WHOLE = {"symmetry": "full"}
 

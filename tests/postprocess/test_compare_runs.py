@@ -28,7 +28,7 @@ def _output(path, du_scale=1.0, kii_scale=1.0, beta0=1.1425, total=2.0, drop=(),
         for name, value in data.items():
             if name not in drop:
                 f.create_dataset(name, data=value)
-        f["sif"].attrs.update({"KII_max_over_static_beta0": beta0, "method": "tip", "richardson_n_front": 0})
+        f["sif"].attrs.update({"KII_max_over_static_beta0": beta0, "method": "tip"})
         f.create_group("timing").attrs["total"] = total
     return path
 

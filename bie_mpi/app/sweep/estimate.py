@@ -6,8 +6,8 @@ others take the impedance closure and cost nothing to set up), dealt to G = min(
     T = START + ceil(K_r / G) · A · N² · G / R            assembly (per harmonic, R/G ranks each)
           + loops · ITERATIONS · (ceil(K_r / G) · S · (2N)² · G / R + C · K · N)   projection loops
 with A the assembly rate (A_STATIC at k2a = 0, where every harmonic shares one static block),
-S the back-substitution + product rate per unknown², C the per-element work of rank 0 per harmonic
-and iteration, and the coarse mesh of a two-mesh no-contact task adding its own assembly.
+S the back-substitution + product rate per unknown², and C the per-element work of rank 0 per
+harmonic and iteration.
 """
 import math
 
@@ -45,9 +45,6 @@ def cost_terms(case, frictions, ranks=RANKS, mesh=None):
     share = groups / ranks                                     # 1 / ranks per group
     static = case["load"]["k2a"] == 0
     assembled = (min(per_group, 1) if static else per_group) * n * n * share
-    coarse = config.coarse_case(case)
-    if coarse is not None:
-        assembled += meshmod.build(coarse).n ** 2 / ranks
     loops = sum(1 for f in frictions if f is not None) if case["contact"] is not None else 0
     harmonics = case["contact"]["harmonics"] if loops else 0
     return {"start": 1.0, "assembly_dynamic": 0.0 if static else assembled, "assembly_static": assembled if static else 0.0,

@@ -14,7 +14,7 @@ from ...results import writer
 from ...results.groups import contact_groups, no_contact_groups
 from ...solvers import friction as fr
 from ...solvers.harmonics import HarmonicSet
-from ..drivers import log, no_contact
+from ..drivers import log
 from ..estimate import estimate, recorded
 from ..provenance import provenance
 from ..setting import Setting
@@ -41,10 +41,7 @@ class StaticRows:
 
 
 def _factorised(st, frictions, comm):
-    """(TimeGrid or None, HarmonicSet or None): the systems every friction value of the task shares.
-    A two-mesh no-contact task (mesh.richardson_n_front, no contact only) is one case run: None, None."""
-    if st.coarse is not None:
-        return None, None
+    """(TimeGrid or None, HarmonicSet): the systems every friction value of the task shares."""
     if all(f is None for f in frictions):               # no contact at all: H_1 alone
         return None, HarmonicSet(comm, st.operator, st.n, [1], [0.0], 0.0, free=True)
     return st.contact_set(comm, free=None in frictions)
@@ -55,7 +52,7 @@ def _contact_states(st, grid, hset, cases, comm):
     the loops in lockstep on the shared factorisations (friction.solve_many; the seconds are the joint
     loop's, on rank 0)."""
     contact = [f for f in cases if f is not None]
-    if hset is None or grid is None or not contact:
+    if grid is None or not contact:
         return {}
     t0 = time.perf_counter()
     states = fr.solve_many(hset, grid, st.n, [config.friction_strength(cases[f]) for f in contact],
@@ -66,8 +63,6 @@ def _contact_states(st, grid, hset, cases, comm):
 def _solve_one(st, grid, hset, case_f, state, comm):
     """Result groups (rank 0) at one friction value of the task, on the shared factorisations (with
     contact: from its loop's state)."""
-    if hset is None:
-        return no_contact(st, comm)[0]
     if case_f["contact"] is None:
         du = hset.solve_free(st.operator().load(1.0))
         return no_contact_groups(st, du.reshape(-1, 2)) if comm.rank == 0 else None

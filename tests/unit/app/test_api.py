@@ -13,7 +13,7 @@ from mpi_util import REPO_ROOT, mpi_env, python_executable
 
 PENNY = REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"
 FRICTION = REPO_ROOT / "tests" / "cases" / "penny_friction_constant.yaml"
-SMALL = {"mesh.n_front": 64, "mesh.richardson_n_front": 0}
+SMALL = {"mesh.n_front": 64}
 # The same arithmetic through the API and through the file: only rounding of the HDF5 round trip (none).
 SAME = 1e-14
 

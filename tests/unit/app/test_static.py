@@ -16,12 +16,13 @@ from bie_mpi.app.drivers import solve_case  # noqa: E402
 from bie_mpi.results.sif import FrontStations, even_extrapolate, static_sif  # noqa: E402
 from mpi_util import REPO_ROOT  # noqa: E402
 
-# The speed-accuracy issue's tolerance for K_II(β=0) and K_III(β=90°) in the shipped default
-# setting (n_front 256 extrapolated with 176, tip fit on 2 rows; measured: penny −0.17 % / −0.02 %,
-# a/b = 2 −0.23 % / +0.16 %; the 256 mesh alone, tip on 4 rows: −0.33 % / +0.16 %, −0.69 % / +0.04 %).
+# The first version's tolerance for K_II(β=0) and K_III(β=90°) in its setting, now one mesh (n_front
+# 256, tip fit on 4 rows, since the two-mesh extrapolation was retired; measured: penny −0.33 % / +0.16 %,
+# a/b = 2 −0.49 % / +0.02 %; with the retired extrapolation −0.17 % / −0.02 %, −0.23 % / +0.16 %).
 SIF_TOL = 0.005
-# Same 0.5 % for the ratio at every front station (measured worst 0.25 %, a/b = 2).
-STATION_TOL = 0.005
+# The ratio at every front station: measured worst 0.77 % (a/b = 2, toward β = 90°, where the flat part of
+# the front has the longest pieces; 0.25 % with the retired extrapolation), bound 1 %.
+STATION_TOL = 0.01
 # The one-mesh discretisation tests read the tip fit on the one-mesh default of 4 rows.
 ONE_MESH_ROWS = 4
 # The seed's eq. (26) on the front element is ~+25 % high (README calibration facts: ρ_0 = √(π/2));
@@ -80,7 +81,7 @@ _cache = {}
 
 
 def solved(name, n_front):
-    """The static run of a shipped case on n_front (at 256 the default two-mesh setting)."""
+    """The static run of a first-version case (tests/cases/*_constant.yaml) on n_front."""
     key = (name, n_front)
     if key not in _cache:
         _cache[key] = Result(load_raw(name, load__k2a=0, mesh__n_front=n_front))
@@ -91,7 +92,7 @@ def solved(name, n_front):
 def test_default_setting_sifs_within_half_percent(name):
     case = load_raw(name)
     assert case["mesh"]["n_front"] == 256 and case["solver"]["sif_method"] == "tip"
-    assert case["mesh"]["richardson_n_front"] == 176 and case["solver"]["sif_rows"] == 2
+    assert case["solver"]["sif_rows"] == 4
     r = solved(name, case["mesh"]["n_front"])
     e2, e3 = r.attr_errors()
     assert abs(e2) < SIF_TOL, f"K_II(0) error {e2:+.4%}"

@@ -14,8 +14,8 @@ def _raw(aspect, k2a, **sections):
 
 
 def test_no_contact_case_is_the_raw_case():
-    got = build_case(0.5, 1.5, mesh={"n_front": 176, "richardson_n_front": 0}, solver={"sif_rows": 2})
-    want = validate(_raw(0.5, 1.5, mesh={"n_front": 176, "richardson_n_front": 0}, solver={"sif_rows": 2}))
+    got = build_case(0.5, 1.5, mesh={"n_front": 176}, solver={"sif_rows": 2})
+    want = validate(_raw(0.5, 1.5, mesh={"n_front": 176}, solver={"sif_rows": 2}))
     assert got == want
     assert got["material"] == SEED_MATERIAL and got["crack"] == {"a": 1.0, "b": 0.5}
     assert got["contact"] is None and got["output"] == {"path": "unused.h5"}
@@ -39,8 +39,11 @@ def test_sections_merge_over_the_defaults_of_the_builder():
 
 
 def test_as_contact_resolves_auto_as_with_friction():
-    assert build_case(1.0, 1.0)["mesh"]["richardson_n_front"] == 176
-    assert build_case(1.0, 1.0, as_contact=True)["mesh"]["richardson_n_front"] == 0
+    """n_front auto of the default family follows the wavelength without contact (40 at k2a = 1) and is
+    the family's 72 with contact, or as_contact (a no-contact curve on friction factorisations)."""
+    mesh = {"element": "sqrt_quadratic"}
+    assert build_case(1.0, 1.0, mesh=mesh)["mesh"]["n_front"] == 40
+    assert build_case(1.0, 1.0, mesh=mesh, as_contact=True)["mesh"]["n_front"] == 72
 
 
 def test_validated_like_a_file():

@@ -1,4 +1,4 @@
-"""Tests of bie_mpi.config: schema defaults and the resolution of `auto` (richardson_n_front, sif_rows)."""
+"""Tests of bie_mpi.config: schema defaults and the resolution of `auto` (the family's mesh, sif_rows)."""
 import copy
 
 import pytest
@@ -12,11 +12,11 @@ from raw_case import err, minimal
 def test_defaults_filled_in():
     case = validate(minimal())
     assert case["load"]["tau"] == 1.0
-    # a case that names no element family keeps the first version's meaning: piecewise constants, and for
-    # them auto is n_front 256 with the two-mesh default (richardson_n_front 176, tip fit on 2 rows)
+    # a case that names no element family keeps the first version's family: piecewise constants, and for
+    # them auto is one mesh of n_front 256 with the tip fit on 4 rows
     assert case["mesh"] == {"element": "constant", "n_front": 256, "band_rings": 4, "front_ratio": 1.0,
-                            "front_grading": 1.0, "richardson_n_front": 176}
-    assert case["solver"] == {"symmetry": "quarter", "sif_method": "tip", "sif_rows": 2,
+                            "front_grading": 1.0}
+    assert case["solver"] == {"symmetry": "quarter", "sif_method": "tip", "sif_rows": 4,
                               "kernel": "hybrid", "near_factor": 3.0}
     assert case["petsc_options"] == ""
     assert case["output"] == {"path": "results/out.h5"}
@@ -28,50 +28,27 @@ def test_defaults_filled_in():
             assert set(case[sec]) == set(spec)
 
 
-@pytest.mark.parametrize("n_front,contact,coarse,rows", [
-    (256, None, 176, 2), (384, None, 264, 2), (512, None, 352, 2),   # 11/16 of n_front, multiple of 4
-    (252, None, 0, 4), (176, None, 0, 4), (64, None, 0, 4),          # below 256: one mesh
-    (256, {"friction": 0.3, "normal_pressure": 1.0}, 0, 4),          # friction: one mesh
-])
-def test_auto_resolution(n_front, contact, coarse, rows):
+def test_sif_rows_auto_and_explicit_values_win():
     raw = minimal()
-    raw["mesh"] = {"n_front": n_front, "richardson_n_front": "auto"}
-    raw["solver"] = {"sif_rows": "auto"}
-    raw["contact"] = contact
-    case = validate(raw)
-    assert (case["mesh"]["richardson_n_front"], case["solver"]["sif_rows"]) == (coarse, rows)
-
-
-def test_auto_one_mesh_where_the_coarse_mesh_cannot_hold_the_band():
-    """a/b = 2.5 at n_front 256: 176 is below mesh.min_n_front (256), so auto keeps one mesh, and the
-    mesh builds (the two-mesh default would stop at the coarse mesh's band check)."""
-    from bie_mpi.bem import mesh as meshmod
-    raw = minimal()
-    raw["crack"] = {"a": 1.0, "b": 0.4}
-    assert meshmod.min_n_front(0.4, 4, 1.0) == 256
-    case = validate(raw)
-    assert (case["mesh"]["richardson_n_front"], case["solver"]["sif_rows"]) == (0, 4)
-    assert meshmod.build(case).n > 0
-    raw["crack"] = {"a": 1.0, "b": 0.5}                     # a/b = 2: 176 is exactly the smallest
-    assert meshmod.min_n_front(0.5, 4, 1.0) == 176 and validate(raw)["mesh"]["richardson_n_front"] == 176
-
-
-def test_auto_as_contact_and_explicit_values_win():
-    raw = minimal()
-    case = validate(raw, as_contact=True)       # a sweep's no-contact curve on friction factorisations
-    assert case["mesh"]["richardson_n_front"] == 0 and case["solver"]["sif_rows"] == 4
-    raw["mesh"] = {"richardson_n_front": 0}
-    assert validate(raw)["solver"]["sif_rows"] == 4       # one mesh: 4 rows
-    raw["mesh"] = {"richardson_n_front": 128}
+    assert validate(raw)["solver"]["sif_rows"] == 4
+    assert validate(raw, as_contact=True)["solver"]["sif_rows"] == 4
     raw["solver"] = {"sif_rows": 3}
-    case = validate(raw)
-    assert case["mesh"]["richardson_n_front"] == 128 and case["solver"]["sif_rows"] == 3
-    raw["mesh"] = {"band_rings": 3, "richardson_n_front": 0}
-    raw["solver"] = {}
+    assert validate(raw)["solver"]["sif_rows"] == 3
+    raw["mesh"], raw["solver"] = {"band_rings": 3}, {}
     assert validate(raw)["solver"]["sif_rows"] == 3       # auto never asks for more rows than the band has
 
 
-@pytest.mark.parametrize("key,value", [("mesh.richardson_n_front", "Auto"), ("solver.sif_rows", "two"),
+@pytest.mark.parametrize("value", [0, 176, "auto"])
+def test_the_two_mesh_key_is_refused_as_retired(value):
+    """mesh.richardson_n_front (the first version's two-mesh extrapolation) is gone: any value is refused
+    with one line that says why and what to do."""
+    raw = minimal()
+    raw["mesh"] = {"richardson_n_front": value}
+    msg = err(raw)
+    assert msg.startswith("mesh.richardson_n_front: retired with the two-mesh extrapolation") and "remove the key" in msg
+
+
+@pytest.mark.parametrize("key,value", [("solver.sif_rows", "two"),
                                        ("mesh.n_front", "Auto"), ("contact.harmonics", "auto")])
 def test_auto_only_where_allowed(key, value):
     raw = minimal()
@@ -98,7 +75,7 @@ def test_auto_follows_the_element_family(element, want):
     got = {k: case["mesh"][k] for k in ("n_front", "band_rings", "front_grading")}
     assert {**got, "min_ppw": case["contact"]["min_ppw"]} == want
     if element != "constant":
-        assert case["solver"]["sif_rows"] == 0 and case["mesh"]["richardson_n_front"] == 0
+        assert case["solver"]["sif_rows"] == 0
 
 
 @pytest.mark.parametrize("b, k2a, want", [(1.0, 0.0, 40), (1.0, 1.0, 40), (1.0, 3.0, 48), (1.0, 4.5, 64),
@@ -120,7 +97,6 @@ def test_sqrt_quadratic_n_front_auto_follows_the_wavelength_without_contact(b, k
 
 
 @pytest.mark.parametrize("mesh, solver, start", [
-    ({"element": "sqrt_quadratic", "richardson_n_front": 48}, {}, "mesh.richardson_n_front = 48: only for mesh.element = constant"),
     ({"element": "sqrt_quadratic"}, {"sif_rows": 2}, "solver.sif_rows = 2: only for mesh.element = constant"),
     ({"element": "constant", "band_rings": 1}, {}, "mesh.band_rings = 1: must be >= 2 for mesh.element = constant"),
     ({"element": "constant"}, {"sif_rows": 0}, "solver.sif_rows = 0: mesh.element = constant needs 2..8 rows"),

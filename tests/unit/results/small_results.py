@@ -18,12 +18,12 @@ HARMONICS = 4
 
 @functools.lru_cache(maxsize=None)
 def case(kind):
-    """The resolved case of `kind`: "free" (no contact, one mesh), "richardson" (no contact, two meshes),
-    "contact" (k_tau = 0.3, k2a = 1), "quasi_static" (k_tau = 0.3, k2a = 0)."""
+    """The resolved case of `kind`: "free" (no contact, piecewise constants), "weighted" (no contact, the
+    default family), "contact" (k_tau = 0.3, k2a = 1), "quasi_static" (k_tau = 0.3, k2a = 0)."""
     if kind == "free":
-        return config.build_case(1.0, 1.0, mesh={**MESH, "richardson_n_front": 0})
-    if kind == "richardson":
-        return config.build_case(1.0, 1.0, mesh={"n_front": 96, "richardson_n_front": 64}, solver={"sif_rows": 2})
+        return config.build_case(1.0, 1.0, mesh=MESH)
+    if kind == "weighted":
+        return config.build_case(1.0, 1.0, mesh={"element": "sqrt_quadratic", "n_front": 32})
     k2a = {"contact": 1.0, "quasi_static": 0.0}[kind]
     return config.build_case(1.0, k2a, friction=0.3, mesh=MESH, contact={"harmonics": HARMONICS})
 

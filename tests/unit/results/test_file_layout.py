@@ -16,12 +16,12 @@ from bie_mpi.results.result import Result
 xr = pytest.importorskip("xarray")
 pytest.importorskip("h5netcdf")
 
-KINDS = ("free", "richardson", "contact", "quasi_static")
+KINDS = ("free", "weighted", "contact", "quasi_static")
 # The groups holding datasets, and those made of attributes only.
-DATA_GROUPS = {"free": ("mesh", "solution", "sif"), "richardson": ("mesh", "solution", "sif"),
+DATA_GROUPS = {"free": ("mesh", "solution", "sif"), "weighted": ("mesh", "solution", "sif"),
                "contact": ("mesh", "solution", "time", "sif", "convergence"),
                "quasi_static": ("mesh", "solution", "time", "sif", "convergence")}
-ATTR_GROUPS = {"free": ("timing",), "richardson": ("timing",), "contact": ("timing", "energy"),
+ATTR_GROUPS = {"free": ("timing",), "weighted": ("timing",), "contact": ("timing", "energy"),
                "quasi_static": ("timing", "energy")}
 # Coordinates each group must open with (name -> its dimension).
 COORDS = {"mesh": {"component": "component"}, "solution": {"component": "component"},
