@@ -149,6 +149,8 @@ def validate(raw, as_contact=False):
                 case[sec][key] = AUTO
             else:
                 case[sec][key] = _coerce(f"{sec}.{key}", given[key], typ, check, allowed)
+    if case["crack"]["b"] > case["crack"]["a"]:
+        raise CaseError(f"crack.b = {case['crack']['b']!r}: must be <= crack.a = {case['crack']['a']!r} (a is the major semi-axis)")
     _resolve_auto(case, as_contact or case["contact"] is not None)
     rows, rings = case["solver"]["sif_rows"], case["mesh"]["band_rings"]
     element = case["mesh"]["element"]
@@ -161,6 +163,4 @@ def validate(raw, as_contact=False):
         raise CaseError(f"mesh.band_rings = {rings}: must be >= 2 for mesh.element = constant (the SIF fit reads 2 rows)")
     if rows > rings:
         raise CaseError(f"solver.sif_rows = {rows}: must be <= mesh.band_rings = {rings} (the SIF reads band rows)")
-    if case["crack"]["b"] > case["crack"]["a"]:
-        raise CaseError(f"crack.b = {case['crack']['b']!r}: must be <= crack.a = {case['crack']['a']!r} (a is the major semi-axis)")
     return case

@@ -128,3 +128,10 @@ def test_int_accepted_for_float_and_converted():
     case = validate(raw)
     assert isinstance(case["material"]["E"], float) and case["material"]["E"] == 2e11
     assert isinstance(case["crack"]["a"], float)
+
+
+def test_b_above_a_is_refused_before_the_wavelength_rule_builds_a_mesh():
+    """crack.b > crack.a: the one-line CaseError, not the mesh builder's error from resolving n_front auto."""
+    raw = minimal()
+    raw["crack"], raw["mesh"] = {"a": 0.5, "b": 1.0}, {"element": "sqrt_quadratic"}
+    assert err(raw) == "crack.b = 1.0: must be <= crack.a = 0.5 (a is the major semi-axis)"
