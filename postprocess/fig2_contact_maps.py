@@ -89,21 +89,16 @@ def rebuilt_mesh(path, stored):
     constants, the collocation points of the √-weighted families: bem.basis), checked against
     /mesh/centroids and the fields' shapes."""
     from bie_mpi.bem import mesh as meshmod
-    from bie_mpi.bem.basis import FAMILY_DEGREE, Basis
+    from bie_mpi.bem.basis import case_basis
 
     case = stored["case"]
     a, centroids = case["crack"]["a"], stored["centroids"]
     try:
         mesh = meshmod.build(case)
-        quarter = mesh if mesh.quarter else meshmod.build({**case, "solver": {**case["solver"], "symmetry": "quarter"}})
+        basis = case_basis(case, mesh)
     except meshmod.MeshError as exc:
         raise InputError(f"{path}: cannot rebuild the mesh of the stored case: {exc}") from None
-    degree = FAMILY_DEGREE.get(case["mesh"]["element"])
-    if degree is None:
-        points = mesh.centroids
-    else:
-        basis = Basis(quarter, degree)
-        points = (basis if mesh.quarter else Basis.mirrored(basis)).points.reshape(-1, 2)
+    points = mesh.centroids if basis is None else basis.points.reshape(-1, 2)
     if len(points) != len(centroids) or not np.allclose(points * a, centroids, rtol=0, atol=CENTROID_TOL * a):
         err = (f"max centroid difference {np.abs(points * a - centroids).max():.3g} m"
                if len(points) == len(centroids) else f"{len(points)} rebuilt points vs {len(centroids)} stored")
@@ -113,7 +108,7 @@ def rebuilt_mesh(path, stored):
     if q.shape != (nt, len(points), 2) or slip.shape != (nt, len(points), 2):
         raise InputError(f"{path}: /time/traction {q.shape} or /time/slip_over_static_centre {slip.shape} "
                          f"is not (Nt, N, 2) = ({nt}, {len(points)}, 2)")
-    return mesh, (None if degree is None else points)
+    return mesh, (None if basis is None else points)
 
 
 def load(path):

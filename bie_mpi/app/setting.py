@@ -8,7 +8,7 @@ from .. import config
 from ..bem import mesh as meshmod
 from ..bem.material import Material
 from ..bem import rays
-from ..bem.basis import FAMILY_DEGREE, Basis
+from ..bem.basis import case_basis
 from ..bem.operator import Operator
 from ..results.groups import ratio_to_static
 from ..results.sif import FrontStations, FrontValues, at_front, static_sif
@@ -29,13 +29,11 @@ class Setting:
         self.k2a, self.tau = case["load"]["k2a"], case["load"]["tau"]
         self.sv = case["solver"]
         self.mesh = meshmod.build(case)
-        self.degree = FAMILY_DEGREE.get(case["mesh"]["element"])
-        if self.degree is None:
-            self.basis = None
+        self.basis = case_basis(case, self.mesh)
+        if self.basis is None:
             self.stations = FrontStations(self.mesh, self.sv["sif_rows"])
             self.points, self.areas = self.mesh.centroids, self.mesh.areas
         else:
-            self.basis = self._basis()
             self.stations = FrontValues(self.mesh, self.basis)
             self.points = self.basis.points.reshape(-1, 2)
             self.areas = self.basis.point_areas(rays.Edges(self.mesh.verts, self.mesh.aspect)).reshape(-1)
@@ -45,13 +43,6 @@ class Setting:
         self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
         self.kept_static = static_cache is not None
         self.static_cache = static_cache if self.kept_static else ({} if case["contact"] is not None else None)
-
-    def _basis(self):
-        """The family's basis; on the whole crack the mirrored quadrant basis (Basis.mirrored)."""
-        if self.mesh.quarter:
-            return Basis(self.mesh, self.degree)
-        quarter = meshmod.build({**self.case, "solver": {**self.sv, "symmetry": "quarter"}})
-        return Basis.mirrored(Basis(quarter, self.degree))
 
     def release_static(self):
         """Free the shared static rows once every harmonic is assembled (unless the caller keeps them)."""

@@ -29,6 +29,17 @@ def points_per_element(element):
     return 1 if degree is None else len(monomials(degree))
 
 
+def case_basis(case, mesh):
+    """The basis of the case's family on its mesh (bem.mesh.build(case)), None for piecewise constants; on
+    the whole crack the mirrored quadrant basis (Basis.mirrored)."""
+    degree = FAMILY_DEGREE.get(case["mesh"]["element"])
+    if degree is None:
+        return None
+    if mesh.quarter:
+        return Basis(mesh, degree)
+    return Basis.mirrored(Basis(meshmod.build({**case, "solver": {**case["solver"], "symmetry": "quarter"}}), degree))
+
+
 def monomials(degree):
     """Exponents (a, b) of ξ^a η^b with a + b ≤ degree."""
     return [(a, k - a) for k in range(degree + 1) for a in range(k, -1, -1)]

@@ -197,11 +197,10 @@ class DynamicRays:
         self.Wt, self.e, self.lines = rays.Wt, rays.e, lines
 
 
-def dynamic_integral(rays, aspect, coefficients, lines=None):
+def dynamic_integral(geo, coefficients):
     """∫_e ΔF w L dA per pair (K, M, 3), ΔF = (dA δ + dB ê ê)/(4π r³), (dA, dB) = coefficients(r), with L
-    as in static_finite_part: the radial moments ∫_0^R (dA, dB) w r^(k−2) dr, k = 0, 1, 2, by Gauss.
-    rays: Rays, or their DynamicRays (then aspect and lines are theirs)."""
-    geo = rays if isinstance(rays, DynamicRays) else DynamicRays(rays, aspect, lines)
+    as in static_finite_part (geo.lines): the radial moments ∫_0^R (dA, dB) w r^(k−2) dr, k = 0, 1, 2, by
+    Gauss, on the rays' geometry geo (DynamicRays)."""
     r = geo.R[..., None] * geo.u
     dA, dB = coefficients(r)
     dA, dB = dA * geo.base, dB * geo.base

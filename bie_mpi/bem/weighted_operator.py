@@ -159,7 +159,7 @@ class WeightedOperator(Operator):
                            complex)
         p, e, geo = self._near_rays(rows, x, cols, s)
         if len(p):
-            f[p, e] = rays.dynamic_integral(geo, self.mesh.aspect, table)
+            f[p, e] = rays.dynamic_integral(geo, table)
         return self._finish(f, cols)
 
     def _near_rays(self, rows, x, cols, s):

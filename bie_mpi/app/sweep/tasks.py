@@ -127,7 +127,7 @@ def _compute(spec, base, task_id, params, path, comm, static=None):
             sif = res["sif"][1]
             log(comm, f"task {task_id} {params} {label(f)}: K_II/K_st(0) = {sif['KII_max_over_static_beta0']:.5f}, "
                       f"K_III/K_st(90) = {sif['KIII_max_over_static_beta90']:.5f}, iterations {iterations}")
-    if hset is not None and grid is not None and contact and case["contact"]["error_estimate"] == "refine":
+    if grid is not None and case["contact"]["error_estimate"] == "refine":
         st.case = case
         strengths = [config.friction_strength(cases[f]) for f in contact]
         results = [recorded(groups[f"{label(f)}/sif"][1]) for f in contact] if comm.rank == 0 else None
