@@ -50,8 +50,9 @@ def main():
             if comm.rank:
                 continue
             r_a, per = shares(st, grid, a["du_hat"])
-            r_b = np.array(st.peak_at_front(grid, st.sif(b["du_hat"])))
-            k_b = st.sif(b["du_hat"])
+            on_closure = [grid.orders[j] for j in closed.closure]
+            r_b = np.array(st.peak_at_front(grid, st.sif(b["du_hat"], grid.orders, on_closure)))
+            k_b = st.sif(b["du_hat"], grid.orders, on_closure)
             for kh in k_b:
                 kh[last] = 0.0
             r_b0 = np.array(st.peak_at_front(grid, k_b))

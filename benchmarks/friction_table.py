@@ -31,7 +31,7 @@ def make_case(args, k2a):
 def table_row(st, grid, hset, state, g, loop, setup):
     """The figures of one friction strength (rank 0), printed as they are made."""
     c = st.case["contact"]
-    r0, r90 = st.peak_at_front(grid, st.sif(state["du_hat"]))
+    r0, r90 = st.peak_at_front(grid, st.sif(state["du_hat"], grid.orders))
     row = {"a_over_b": st.a / st.b, "k2a": st.k2a, "g": g, "iterations": state["iterations"],
            "converged": bool(state["converged"]), "loop_s": loop, "setup_s": setup,
            "N": st.n, "element": st.case["mesh"]["element"], "resolved": len(hset.resolved), "harmonics": c["harmonics"],

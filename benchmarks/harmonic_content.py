@@ -26,7 +26,7 @@ from friction_table import make_case  # noqa: E402
 
 def shares(st, grid, du_hat):
     """(R0, R90) and per harmonic (share at β = 0, share at 90°) in % of K_st."""
-    k_hat = st.sif(du_hat)
+    k_hat = st.sif(du_hat, grid.orders)
     full = np.array(st.peak_at_front(grid, k_hat))
     out = []
     for j in range(len(grid.orders)):

@@ -57,7 +57,7 @@ def methods(c, gammas, shifted, plain):
 
 def peaks(st, grid, state):
     """|K_II/K_st|(β=0), |K_III/K_st|(β=90°), max over the period."""
-    return st.peak_at_front(grid, st.sif(state["du_hat"]))
+    return st.peak_at_front(grid, st.sif(state["du_hat"], grid.orders))
 
 
 def make_case(args, k2a):

@@ -155,7 +155,7 @@ def solve_contact(c, comm):
         return None
     return {"N": st.mesh.n, "setup_s": t1 - t0, "loop_s": t2 - t1, "time_s": t2 - t0, "resolved": resolved,
             "iterations": state["iterations"], "converged": bool(state["converged"]),
-            "values": {"tip4": st.peak_at_front(grid, st.sif(state["du_hat"]))}}
+            "values": {"tip4": st.peak_at_front(grid, st.sif(state["du_hat"], grid.orders))}}
 
 
 def check_repeat(c, old, res):

@@ -35,7 +35,7 @@ NAMES = ("KII_max_over_static_beta0", "KIII_max_over_static_beta90")
 
 def peak(st, grid, state):
     """(R at β = 0, R at 90°) of one loop's state (rank 0)."""
-    return np.array(st.peak_at_front(grid, st.sif(state["du_hat"])))
+    return np.array(st.peak_at_front(grid, st.sif(state["du_hat"], grid.orders)))
 
 
 def recorded(sif_attrs):

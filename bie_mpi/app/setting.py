@@ -34,7 +34,7 @@ class Setting:
             self.stations = FrontStations(self.mesh, self.sv["sif_rows"])
             self.points, self.areas = self.mesh.centroids, self.mesh.areas
         else:
-            self.stations = FrontValues(self.mesh, self.basis)
+            self.stations = FrontValues(self.mesh, self.basis, self.mat.nu)
             self.points = self.basis.points.reshape(-1, 2)
             self.areas = self.basis.point_areas(rays.Edges(self.mesh.verts, self.mesh.aspect)).reshape(-1)
         self.n = len(self.areas)
@@ -70,9 +70,21 @@ class Setting:
         return Operator(self.mesh, k * self.k2a, self.mat.nu, kernel=self.sv["kernel"],
                         near_factor=self.sv["near_factor"], static_cache=self.static_cache)
 
-    def sif(self, du):
-        """Complex (K_II, K_III) at the sorted stations from Δu (..., N, 2)."""
+    def closed_orders(self, orders):
+        """The orders of `orders` that HarmonicSet puts on the closure: fewer than contact.min_ppw elements
+        per shear wavelength at k·k2a."""
+        return [int(k) for k in orders if self.mesh.points_per_wavelength(k * self.k2a) < self.case["contact"]["min_ppw"]]
+
+    def sif(self, du, orders=None, closed=None):
+        """Complex (K_II, K_III) at the sorted stations from Δu (..., N, 2). With orders (du (K, N, 2), harmonic
+        orders[j] in row j) the harmonics on the edge closure (closed; default closed_orders) take the
+        half-plane SIF of their far-field slip (results.sif.FrontValues.edge_sif) on the √-weighted families."""
         k_ii, k_iii = self.stations.sif(du, self.mat.nu, self.sv["sif_method"])
+        if orders is not None and isinstance(self.stations, FrontValues):
+            closed = self.closed_orders(orders) if closed is None else closed
+            for j, k in enumerate(orders):
+                if k in closed:
+                    k_ii[j], k_iii[j] = self.stations.edge_sif(du[j], k * self.k2a)
         return k_ii[..., self.order], k_iii[..., self.order]
 
     def at_front(self, r_ii, r_iii):

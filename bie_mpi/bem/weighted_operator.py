@@ -22,6 +22,7 @@ import numpy as np
 
 from . import compiled, kernels, mesh as meshmod, rays, singular
 from .basis import Basis
+from .edge import EdgeClosure
 from .operator import Operator
 
 # Element rules (nt boundary nodes per edge, nu radial nodes, moments fitted up to this degree or None),
@@ -108,6 +109,11 @@ class WeightedOperator(Operator):
     @property
     def n(self):
         return self.mesh.n * self.m
+
+    def impedance(self):
+        """The edge closure of an unresolved harmonic (bem.edge): per point a 2×2 Z_p (n, 2, 2), the plane-wave
+        impedance i k2a/2 corrected by the half-plane response within a wavelength of the front."""
+        return EdgeClosure(self.points, self.mesh.aspect, self.nu).impedance(self.k2a)
 
     @property
     def columns(self):

@@ -18,13 +18,17 @@ ELEMENTS = ("sqrt_quadratic", "sqrt_constant", "constant")
 # What `auto` gives per family (docs/performance.md, "Element families"; benchmarks/element_families.py):
 # sqrt_quadratic converges like h³ and reads K from φ at the front: 72 front elements, one ring and equal
 # front pieces give ≤ 0.093 % (penny) and ≤ 0.014 % (a/b = 2) for 0 ≤ k2a ≤ 6 (curvature grading
-# lengthens the pieces where the ellipse is flat and costs accuracy there); every point with ≥ 7.0
-# elements per shear wavelength was within 0.5 % (min_ppw). sqrt_constant is exact statically but
+# lengthens the pieces where the ellipse is flat and costs accuracy there). With friction a harmonic is
+# assembled down to min_ppw = 2 elements per wavelength and takes the edge closure (bem.edge) beyond: on
+# n_front 72 the harmonics k <= 9 at k2a = 3 (k = 9 at 2.2 per wavelength) gave R within 0.05 % of n_front
+# 128 with the same harmonics assembled, every loop converged down to 1.5, and below about 1.2 spurious
+# eigenvalues grow (max |λ(H)| 70-320 against 59 static) and a loop diverged at 0.8 (docs/performance.md,
+# "The edge closure"). sqrt_constant is exact statically but
 # converges slowly (3.4 % at 128); its points were within 0.5 % from 55 per wavelength. Piecewise
 # constants keep the first version's setting (256 with the two-mesh extrapolation, 4 rings, grading
 # 1, 10 per wavelength: their error is mostly not the wavelength's).
 FAMILY_AUTO = {
-    "sqrt_quadratic": {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 7.0},
+    "sqrt_quadratic": {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 2.0},
     "sqrt_constant": {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 55.0},
     "constant": {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0},
 }

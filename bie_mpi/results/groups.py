@@ -55,7 +55,7 @@ def contact_groups(st, grid, state, g):
     """Result groups of one converged (or stopped) projection loop at friction strength g (rank 0)."""
     c = st.case["contact"]
     du_hat = state["du_hat"]
-    k_hat = st.sif(du_hat)                                     # each (K, M), complex
+    k_hat = st.sif(du_hat, grid.orders)                        # each (K, M), complex
     k_t = [grid.to_samples(kh) for kh in k_hat]               # (Nt, M)
     k_max = [grid.peak(kt) for kt in k_t]
     energy = friction.energy_balance(grid, st.areas, state, g)

@@ -20,6 +20,7 @@ import numpy as np
 from functools import lru_cache
 
 
+from ..bem.edge import EdgeClosure, sif_factors
 from ..bem.mesh import front_foot
 from ..bem.rays import weight
 
@@ -152,15 +153,17 @@ class FrontValues:
     with φ(X) = Σ_j L_j(X) Δu_j / w(y_j) from the front element's own nodal basis (bem.basis), at X the
     front point nearest its centroid: one station per front element, no fit over rows."""
 
-    def __init__(self, mesh, basis):
+    def __init__(self, mesh, basis, nu):
         self.elem = np.nonzero((mesh.ring == 0) & (mesh.station >= 0))[0]
         _, beta, self.n = front_foot(mesh.centroids[self.elem], mesh.aspect)
         X = np.stack([np.cos(beta), mesh.aspect * np.sin(beta)], axis=-1)
         self.G = 2.0 * np.sqrt(X[:, 0] ** 2 + X[:, 1] ** 2 / mesh.aspect ** 4)
         w = weight(basis.points[self.elem], mesh.aspect)
-        self.L = basis.values(X[:, None, :], self.elem)[:, 0] / w        # (S, M): φ(X) = Σ_j L_j Δu_j / w_j
+        self.L0 = basis.values(X[:, None, :], self.elem)[:, 0]           # (S, M): the nodal basis at X
+        self.L = self.L0 / w                                            # φ(X) = Σ_j L_j Δu_j / w_j
         self.m = basis.m
         self.beta = np.mod(beta, 2 * np.pi)
+        self.edge = EdgeClosure(basis.points[self.elem].reshape(-1, 2), mesh.aspect, nu)
 
     def sif(self, du, nu, method=None):
         """Complex (K_II, K_III) at the stations from complex Δu (..., N·M, 2) at the collocation points."""
@@ -170,6 +173,15 @@ class FrontValues:
         ut = phi[..., 1] * self.n[:, 0] - phi[..., 0] * self.n[:, 1]
         root = np.sqrt(2 * np.pi * self.G)
         return root * un / (4 * (1 - nu)), root * ut / 4
+
+    def edge_sif(self, du, k_s):
+        """Complex (K_II, K_III) at the stations of a harmonic on the edge closure (bem.edge): the far-field
+        slip D0 of the front elements' points, D0(X) = Σ_j L_j(X) D0_j, times the half-plane factors."""
+        u = du.reshape(-1, self.m, 2)[self.elem].reshape(-1, 2)
+        d0 = self.edge.far_slip(u, k_s).reshape(-1, self.m, 2)
+        d0x = np.einsum("sm,smc->sc", self.L0, d0)
+        c_ii, c_iii = sif_factors(k_s, self.edge.nu)
+        return c_ii * np.sum(d0x * self.n, axis=-1), c_iii * (d0x[:, 1] * self.n[:, 0] - d0x[:, 0] * self.n[:, 1])
 
 
 def even_extrapolate(x, y, x0):

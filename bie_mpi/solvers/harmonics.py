@@ -38,16 +38,29 @@ def factor_checked(system, order, comm):
 
 
 class ImpedanceSystem:
-    """An unresolved harmonic: H_k → Z I, the local plane-wave impedance (Operator.impedance), so
-    S_k = (Z + shift) I is diagonal: no assembly, no factorisation."""
+    """An unresolved harmonic: H_k → Z, a local closure (Operator.impedance) that is either the scalar plane-wave
+    impedance (Z I) or one 2×2 block per point (the edge closure of the √-weighted families, bem.edge), so
+    S_k = Z + shift I is block-diagonal: no assembly, no factorisation."""
 
     def __init__(self, impedance, shift):
         self.z, self.s = impedance, shift
+        if np.ndim(impedance) == 3:
+            self.inverse = np.linalg.inv(impedance + shift * np.eye(2))
+
+    def _blocks(self, m, v):
+        """Per-point 2×2 blocks m (P, 2, 2) times v (2P,) or (A, 2P)."""
+        lead = v.shape[:-1]
+        out = np.einsum("pij,...pj->...pi", m, v.reshape(lead + (-1, 2)))
+        return out.reshape(v.shape)
 
     def solve(self, rhs):
+        if np.ndim(self.z) == 3:
+            return self._blocks(self.inverse, rhs)
         return rhs / (self.z + self.s)
 
     def multiply(self, y):
+        if np.ndim(self.z) == 3:
+            return self._blocks(self.z, y)
         return self.z * y
 
     def destroy(self):
@@ -58,8 +71,8 @@ class HarmonicSet:
     """The systems S_k: assembled and factorised on this rank's group; `apply` runs them all (collective).
 
     A harmonic whose shear wavelength spans fewer than `min_ppw` element sizes is not resolved by
-    the mesh (its collocation operator is then not even passive); it takes the impedance closure
-    H_k → i k·k2a/2 (ImpedanceSystem), exact for wavelengths much shorter than the crack, on rank 0.
+    the mesh (its collocation operator is then not even passive); it takes the local closure of the operator
+    (ImpedanceSystem: i k·k2a/2, with the half-plane edge response for the √-weighted families), on rank 0.
     """
 
     def __init__(self, comm, operator_for, n_el, orders, shifts, min_ppw, log=None, free=False, reuse=None):

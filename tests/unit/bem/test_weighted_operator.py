@@ -34,7 +34,7 @@ def _solve(aspect, n_front, k2a, degree, grading=0.0):
 
 def _ratios(q, op, du):
     """(|K_II/K_st| at β = 0, |K_III/K_st| at β = 90°) from φ at the front."""
-    front = FrontValues(q, op.basis)
+    front = FrontValues(q, op.basis, NU)
     k_ii, k_iii = front.sif(du, NU)
     st = static_sif(front.beta, q.aspect, NU)
     o = np.argsort(front.beta)

@@ -63,7 +63,7 @@ def test_auto_only_where_allowed(key, value):
 
 @pytest.mark.parametrize("element, want", [
     ("constant", {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0}),
-    ("sqrt_quadratic", {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 7.0}),
+    ("sqrt_quadratic", {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 2.0}),
     ("sqrt_constant", {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 55.0})])
 def test_auto_follows_the_element_family(element, want):
     """mesh.n_front, band_rings, front_grading and contact.min_ppw `auto` are the family's (FAMILY_AUTO);
