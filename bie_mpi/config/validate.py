@@ -9,31 +9,50 @@ from .schema import (AUTO, CONTACT, FAMILY_AUTO, REQUIRED, RETIRED, SCHEMA, WAVE
                      CaseError)
 
 
-def wavelength_n_front(case):
-    """n_front auto of a no-contact case whose family has WAVELENGTH_N_FRONTS: the smallest the band
-    admits with >= WAVELENGTH_PPW elements per shear wavelength at load.k2a (bem.mesh.Mesh.h), else the
-    family's (FAMILY_AUTO). band_rings and front_grading must be resolved."""
+def wavelength_n_front(case, top=None):
+    """n_front auto of a case whose family has WAVELENGTH_N_FRONTS: the smallest the band admits with
+    >= WAVELENGTH_PPW elements per shear wavelength at load.k2a (bem.mesh.Mesh.h) and, with contact,
+    top = (k, min_ppw): the highest harmonic k·k2a at >= min_ppw, so that every harmonic is assembled
+    and none is on the closure; else the family's (FAMILY_AUTO). band_rings and front_grading must be
+    resolved."""
     mesh, k2a = case["mesh"], case["load"]["k2a"]
     aspect = case["crack"]["b"] / case["crack"]["a"]
     lowest = meshmod.min_n_front(aspect, mesh["band_rings"], mesh["front_ratio"])
     for n in WAVELENGTH_N_FRONTS[mesh["element"]]:
-        if n >= lowest and meshmod.build({**case, "mesh": {**mesh, "n_front": n}}).points_per_wavelength(k2a) >= WAVELENGTH_PPW:
+        if n < lowest:
+            continue
+        m = meshmod.build({**case, "mesh": {**mesh, "n_front": n}})
+        if m.points_per_wavelength(k2a) >= WAVELENGTH_PPW and (top is None or m.points_per_wavelength(top[0] * k2a) >= top[1]):
             return n
     return FAMILY_AUTO[mesh["element"]]["n_front"]
 
 
+def _highest_harmonic(case, as_contact):
+    """(k, min_ppw) of the highest harmonic of a contact case, or of the friction runs a no-contact case
+    shares its mesh with (as_contact: their contact section, or True for its defaults); None without."""
+    contact = case["contact"] if case["contact"] is not None else (as_contact if isinstance(as_contact, dict) else {})
+    harmonics, min_ppw = contact.get("harmonics"), contact.get("min_ppw")
+    if not isinstance(harmonics, int) or isinstance(harmonics, bool):
+        harmonics = CONTACT["harmonics"][0]     # unset (or invalid: the friction runs' validation says so)
+    if not isinstance(min_ppw, (int, float)) or isinstance(min_ppw, bool):
+        min_ppw = AUTO
+    return 2 * harmonics - 1, FAMILY_AUTO[case["mesh"]["element"]]["min_ppw"] if min_ppw == AUTO else min_ppw
+
+
 def _resolve_auto(case, as_contact):
-    """Replace `auto`: the mesh and min_ppw of the element family (schema.FAMILY_AUTO; without contact
-    the default family's n_front by the wavelength, wavelength_n_front); for piecewise constants the
-    tip fit on min(4, band_rings) rows (the most accurate one-mesh fit in docs/figures/speed_accuracy.png)."""
+    """Replace `auto`: the mesh and min_ppw of the element family (schema.FAMILY_AUTO); the default family's
+    n_front by the wavelength (wavelength_n_front: with contact, or as_contact, the mesh on which every
+    harmonic is assembled if one of WAVELENGTH_N_FRONTS is, else 72); for piecewise constants the tip fit
+    on min(4, band_rings) rows (the most accurate one-mesh fit in docs/figures/speed_accuracy.png)."""
     mesh, solver = case["mesh"], case["solver"]
     family = FAMILY_AUTO[mesh["element"]]
-    adapt = mesh["n_front"] == AUTO and mesh["element"] in WAVELENGTH_N_FRONTS and case["contact"] is None and not as_contact
+    contact = case["contact"] is not None or bool(as_contact)
+    adapt = mesh["n_front"] == AUTO and mesh["element"] in WAVELENGTH_N_FRONTS
     for key in ("n_front", "band_rings", "front_grading"):
         if mesh[key] == AUTO:
             mesh[key] = family[key]
     if adapt:
-        mesh["n_front"] = wavelength_n_front(case)
+        mesh["n_front"] = wavelength_n_front(case, _highest_harmonic(case, as_contact) if contact else None)
     if case["contact"] is not None and case["contact"]["min_ppw"] == AUTO:
         case["contact"]["min_ppw"] = family["min_ppw"]
     if mesh["element"] != "constant":
@@ -115,7 +134,8 @@ def _coerce(path, value, typ, check, allowed):
 def validate(raw, as_contact=False):
     """Check a parsed case against SCHEMA; return the resolved case (defaults filled in, `auto`
     replaced). as_contact resolves `auto` as for a contact run although contact is null (the
-    no-contact curve of a sweep task that shares the friction runs' factorisations)."""
+    no-contact curve of a sweep task that shares the friction runs' factorisations): True, or the
+    friction runs' contact section (its harmonics and min_ppw choose the mesh)."""
     if not isinstance(raw, dict):
         raise CaseError(f"case: must be a mapping of sections {sorted(SCHEMA)}, got {type(raw).__name__}")
     case = {}
@@ -151,7 +171,7 @@ def validate(raw, as_contact=False):
                 case[sec][key] = _coerce(f"{sec}.{key}", given[key], typ, check, allowed)
     if case["crack"]["b"] > case["crack"]["a"]:
         raise CaseError(f"crack.b = {case['crack']['b']!r}: must be <= crack.a = {case['crack']['a']!r} (a is the major semi-axis)")
-    _resolve_auto(case, as_contact or case["contact"] is not None)
+    _resolve_auto(case, as_contact)
     rows, rings = case["solver"]["sif_rows"], case["mesh"]["band_rings"]
     element = case["mesh"]["element"]
     if element != "constant" and rows:

@@ -181,16 +181,14 @@ def task_case(base, params, friction, frictions=(), contact=None):
     `frictions`, the spec's `contact` keys over the base case's: with friction values among them the
     no-contact curve rides on the friction runs' factorisations, so its `auto` keys resolve as with contact."""
     raw = copy.deepcopy(base)
-    if friction is None:
-        raw["contact"] = None
-    else:
-        section = raw.get("contact")
-        raw["contact"] = {**(section if isinstance(section, dict) else {}), **(contact or {}), FRICTION_KEY: friction}
+    section = raw.get("contact")
+    raw["contact"] = {**(section if isinstance(section, dict) else {}), **(contact or {}), FRICTION_KEY: friction}
     for key, value in params.items():
         config.apply_override(raw, config.override(key, value))
+    shared = raw["contact"] if isinstance(raw["contact"], dict) else {}
     if friction is None:
         raw["contact"] = None
-    return config.validate(raw, as_contact=friction is None and any(f is not None for f in frictions))
+    return config.validate(raw, as_contact=shared if friction is None and any(f is not None for f in frictions) else False)
 
 
 def spec_case(spec, base, params, friction):

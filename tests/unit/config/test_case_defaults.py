@@ -70,6 +70,7 @@ def test_auto_follows_the_element_family(element, want):
     the √-weighted families read K from φ at the front: no rows, one mesh."""
     raw = minimal()
     raw["mesh"] = {"element": element}
+    raw["load"]["k2a"] = 3.0                  # the default family's n_front with contact: its 72 from k2a 0.9 up
     raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0}
     case = validate(raw)
     got = {k: case["mesh"][k] for k in ("n_front", "band_rings", "front_grading")}
@@ -92,8 +93,26 @@ def test_sqrt_quadratic_n_front_auto_follows_the_wavelength_without_contact(b, k
     if want < 72:
         assert meshmod.build(case).points_per_wavelength(k2a) >= WAVELENGTH_PPW
     assert validate({**copy.deepcopy(raw), "mesh": {"element": "sqrt_quadratic", "n_front": 96}})["mesh"]["n_front"] == 96
-    raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0}
-    assert validate(raw)["mesh"]["n_front"] == 72
+
+
+@pytest.mark.parametrize("b, k2a, harmonics, want", [
+    (1.0, 0.0, 16, 40), (1.0, 0.5, 16, 40), (1.0, 0.6, 16, 48), (1.0, 0.7, 16, 56), (1.0, 1.0, 16, 72),
+    (1.0, 1.0, 8, 40), (1.0, 1.5, 8, 56), (0.5, 0.5, 16, 48), (0.5, 1.0, 16, 64), (0.5, 3.0, 16, 72)])
+def test_sqrt_quadratic_n_front_auto_with_contact_assembles_every_harmonic(b, k2a, harmonics, want):
+    """With contact: the smallest of WAVELENGTH_N_FRONTS on which the highest harmonic k = 2K − 1 has
+    >= min_ppw elements per wavelength (none on the closure; the mesh then moves R by < 1e-4: README,
+    "Frictional contact"), else 72; a no-contact curve on the friction runs' factorisations gets the same."""
+    from bie_mpi.bem import mesh as meshmod
+    from bie_mpi.config.schema import FAMILY_AUTO
+    raw = minimal()
+    raw["crack"]["b"], raw["load"]["k2a"], raw["mesh"] = b, k2a, {"element": "sqrt_quadratic"}
+    contact = {"friction": 0.3, "normal_pressure": 1.0, "harmonics": harmonics}
+    case = validate({**copy.deepcopy(raw), "contact": contact})
+    assert case["mesh"]["n_front"] == want
+    if want < 72:
+        ppw = meshmod.build(case).points_per_wavelength((2 * harmonics - 1) * k2a)
+        assert ppw >= FAMILY_AUTO["sqrt_quadratic"]["min_ppw"] == case["contact"]["min_ppw"]
+    assert validate(copy.deepcopy(raw), as_contact=contact)["mesh"]["n_front"] == want
 
 
 @pytest.mark.parametrize("mesh, solver, start", [
