@@ -43,7 +43,8 @@ def main():
         k_r = int(grid.orders[last])
         ppw = st.operator(k_r).points_per_wavelength()
         c = st.case["contact"]
-        closed = HarmonicSet(comm, st.operator, st.n, grid.orders, c["step"] * grid.rate, ppw * 1.0001, reuse=full)
+        closed = HarmonicSet(comm, st.operator, st.n, grid.orders, c["step"] * grid.rate,
+                             st.closed_orders(grid.orders) + [k_r], reuse=full)
         for g in args.g:
             a = friction.solve(full, grid, st.n, g, c, comm, lambda m: None)
             b = friction.solve(closed, grid, st.n, g, c, comm, lambda m: None)

@@ -1,5 +1,6 @@
 """Is the estimated error of a friction result (contact.error_estimate: refine) an error bar? Each
-point against a run refined in every knob: n_front × (4/3)², twice the harmonics.
+point against a run refined in every knob: n_front × (4/3)², twice the harmonics, contact.closure_from
+refined twice (13 → 49: config.refined_closure_from).
 
     mpirun -n 2 .venv/bin/python benchmarks/error_check.py [--aspect 1,0.5] [--g 0.02,0.3] [--k2a 1,3,5] \
         [--set mesh.element=constant --set mesh.n_front=176] [--json benchmarks/results/error_check.json]
@@ -50,12 +51,15 @@ def main():
                 n_ref = comm.bcast(n_ref, root=0)
                 k_ref = 2 * (run.case["contact"]["harmonics"] if comm.rank == 0 else 0)
                 k_ref = comm.bcast(k_ref, root=0)
-                ref = bie_mpi.solve(BASE, overrides={**point, "mesh.n_front": n_ref, "contact.harmonics": k_ref}, comm=comm)
+                c_ref = config.refined_closure_from(run.case["contact"]["closure_from"], 2) if comm.rank == 0 else None
+                c_ref = comm.bcast(c_ref, root=0)
+                ref = bie_mpi.solve(BASE, overrides={**point, "mesh.n_front": n_ref, "contact.harmonics": k_ref,
+                                                     "contact.closure_from": c_ref}, comm=comm)
                 if comm.rank:
                     continue
                 a = run.groups["sif"][1]
                 row = {"b": b, "g": g, "k2a": k2a, "n_front": run.case["mesh"]["n_front"], "n_front_ref": n_ref,
-                       "harmonics_ref": k_ref, "seconds": t1 - t0, "seconds_ref": time.perf_counter() - t1,
+                       "harmonics_ref": k_ref, "closure_from_ref": c_ref, "seconds": t1 - t0, "seconds_ref": time.perf_counter() - t1,
                        "converged": bool(run.convergence["converged"]), "converged_ref": bool(ref.convergence["converged"])}
                 for i, name in enumerate(estimate.NAMES):
                     r, e, r_ref = run.peak_ratios[i], a[f"{name}_error"], ref.peak_ratios[i]

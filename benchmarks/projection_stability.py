@@ -73,9 +73,9 @@ def set_up(st, comm):
     grid = friction.TimeGrid(odd_orders(c["harmonics"]))
     ops = {k: SharedRows(st.operator(k)) for k in grid.orders}
     t0 = time.perf_counter()
-    shifted = HarmonicSet(comm, ops.get, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"])
+    shifted = HarmonicSet(comm, ops.get, st.mesh.n, grid.orders, c["step"] * grid.rate, st.closed_orders(grid.orders))
     t1 = time.perf_counter()
-    plain = HarmonicSet(comm, ops.get, st.mesh.n, grid.orders, 0 * grid.rate, c["min_ppw"])
+    plain = HarmonicSet(comm, ops.get, st.mesh.n, grid.orders, 0 * grid.rate, st.closed_orders(grid.orders))
     setup = {"k2a": st.k2a, "shifted_s": t1 - t0, "unshifted_s": time.perf_counter() - t1, "N": st.mesh.n,
              "resolved": len(shifted.resolved)}
     if comm.rank == 0:

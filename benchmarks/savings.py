@@ -67,8 +67,8 @@ def symmetry(n_front, k2a, comm):
 def harmonic_setup(orders, st, comm):
     st.release_static()                        # every set-up computes its static rows afresh
     grid_rate = friction.TimeGrid(orders).rate
-    min_ppw = st.case["contact"]["min_ppw"]
-    t, hset = harness.wall(comm, lambda: HarmonicSet(comm, st.operator, st.mesh.n, orders, grid_rate, min_ppw))
+    closed = st.closed_orders(orders)
+    t, hset = harness.wall(comm, lambda: HarmonicSet(comm, st.operator, st.mesh.n, orders, grid_rate, closed))
     n = len(hset.resolved)
     hset.destroy()
     return {"orders": [int(k) for k in orders], "resolved": n, "setup_s": t}

@@ -9,7 +9,8 @@ at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for 
       rate"), but where the added harmonics fall on the closure the steps are not monotone (§7):
       HARMONIC_RATE = 1.
   mesh and closure: the same loop on a mesh with n_front × MESH_FACTOR (rounded up to a multiple of 4;
-      its own harmonics assembled by the same min_ppw, so more of them):
+      its own harmonics assembled by the same min_ppw, so more of them) and contact.closure_from about
+      doubled (config.refined_case: 13 → 25, the edge closure by order starting higher):
           e_h = |R(n_front·4/3) − R(n_front)| / (1 − (3/4)^p),  p = MESH_RATE[mesh.element].
       The two knobs are one here because the closure threshold is a number of elements per wavelength:
       a finer mesh assembles harmonics the coarse one closes. The rates are the slowest measured:
@@ -63,7 +64,8 @@ def estimate(st, grid, hset, strengths, results, comm, log=None):
     c = st.case["contact"]
     half = max(1, c["harmonics"] // 2)
     grid_h = friction.TimeGrid(odd_orders(half))
-    hset_h = HarmonicSet(comm, st.operator, st.n, grid_h.orders, c["step"] * grid_h.rate, c["min_ppw"], reuse=hset)
+    hset_h = HarmonicSet(comm, st.operator, st.n, grid_h.orders, c["step"] * grid_h.rate, st.closed_orders(grid_h.orders),
+                         reuse=hset)
     assembled = len(hset.resolved)
     hset.destroy()
     r_half = _loops(st, grid_h, hset_h, strengths, comm)

@@ -16,7 +16,7 @@ group, one *unit* = 16 B × (2N)² / p (this rank's rows as complex numbers):
 
 Peak per rank = BASE (BASE_WEIGHTED where bem.compiled is loaded) + unit × (K_g (1 + c) + 1 + ¾ [p > 1] [+ ½]), K_g = harmonics on the rank's group:
 1 without contact; with contact the resolved odd harmonics (elements per shear wavelength ≥
-contact.min_ppw, as HarmonicSet decides; the rest take the impedance closure and cost nothing) dealt
+contact.min_ppw and contact.closure_from, as HarmonicSet decides; the rest take the impedance closure and cost nothing) dealt
 to G = min(ranks, resolved) groups round-robin. At k2a = 0 every harmonic shares one rows block.
 With contact add CONTACT_BASE. The estimate against measured peaks: docs/performance.md, "Memory model".
 The `-bie_mat_type aij` (MUMPS) route stores the dense matrix sparse and needs more than this estimate.
@@ -28,6 +28,7 @@ import numpy as np
 
 from .. import config
 from ..bem.basis import points_per_element
+from ..solvers.closure import closed_orders
 from ..solvers.friction import odd_orders
 
 # Per harmonic after a group's first, with contact: what a rank holds beyond the rows and the factor
@@ -73,8 +74,8 @@ def resolved_harmonics(case, mesh):
     c = case["contact"]
     if c is None:
         return 1
-    ppw = mesh.points_per_wavelength(odd_orders(c["harmonics"]) * case["load"]["k2a"])
-    return int(np.count_nonzero(ppw >= c["min_ppw"]))
+    orders = odd_orders(c["harmonics"])
+    return len(orders) - len(closed_orders(mesh, case["load"]["k2a"], orders, c["min_ppw"], c["closure_from"]))
 
 
 def estimate(case, mesh, ranks, complex_build=True, free_system=False):

@@ -14,6 +14,7 @@ from ..results.groups import ratio_to_static
 from ..results.sif import FrontStations, FrontValues, at_front, static_sif
 from ..solvers import friction
 from ..solvers.friction import odd_orders
+from ..solvers.closure import closed_orders
 from ..solvers.harmonics import HarmonicSet
 
 
@@ -54,7 +55,7 @@ class Setting:
         with the shifts step·λ_k (the static rows they share are freed afterwards)."""
         c = self.case["contact"]
         grid = friction.TimeGrid(odd_orders(c["harmonics"]))
-        hset = HarmonicSet(comm, self.operator, self.n, grid.orders, c["step"] * grid.rate, c["min_ppw"],
+        hset = HarmonicSet(comm, self.operator, self.n, grid.orders, c["step"] * grid.rate, self.closed_orders(grid.orders),
                            log=log, free=free)
         self.release_static()
         return grid, hset
@@ -71,9 +72,9 @@ class Setting:
                         near_factor=self.sv["near_factor"], static_cache=self.static_cache)
 
     def closed_orders(self, orders):
-        """The orders of `orders` that HarmonicSet puts on the closure: fewer than contact.min_ppw elements
-        per shear wavelength at k·k2a."""
-        return [int(k) for k in orders if self.mesh.points_per_wavelength(k * self.k2a) < self.case["contact"]["min_ppw"]]
+        """The orders of `orders` on the closure (solvers.harmonics.closed_orders with the contact keys)."""
+        c = self.case["contact"]
+        return closed_orders(self.mesh, self.k2a, orders, c["min_ppw"], c["closure_from"])
 
     def sif(self, du, orders=None, closed=None):
         """Complex (K_II, K_III) at the sorted stations from Δu (..., N, 2). With orders (du (K, N, 2), harmonic

@@ -28,10 +28,18 @@ ELEMENTS = ("sqrt_quadratic", "sqrt_constant", "constant")
 # constants keep the first version's setting (256 with the two-mesh extrapolation, 4 rings, grading
 # 1, 10 per wavelength: their error is mostly not the wavelength's).
 FAMILY_AUTO = {
-    "sqrt_quadratic": {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 2.0},
-    "sqrt_constant": {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 55.0},
-    "constant": {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0},
+    "sqrt_quadratic": {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 2.0, "closure_from": 0},
+    "sqrt_constant": {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 55.0, "closure_from": 0},
+    "constant": {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0, "closure_from": 0},
 }
+# contact.closure_from trades accuracy for speed: the √-weighted families' edge closure (bem.edge) is within
+# 12-30 % of an assembled K at k·k2a = 6-20, and every harmonic from k = 13 up moved R by <= 0.11 %
+# (docs/performance.md §7), so a harmonic k >= closure_from with k·k2a >= EDGE_KS may take it even where the
+# mesh would resolve it, and a coarser mesh hold the rest (n_front auto with contact). Measured with 13 over
+# the seed sweep: 13 min 21 s against 22 min 17 s, but R moved by up to 0.57 % (penny, kτ 0.3, k2a 2.3, where
+# n_front 96 agreed with the run without it to 0.03 %): more than the 0.1 % a harmonic may cost, so auto is 0
+# (off) for every family. Piecewise constants' plane-wave closure has no edge: keep 0 there.
+EDGE_KS = 10.0
 # Without contact a sqrt_quadratic mesh need only resolve the one frequency: n_front auto is the smallest
 # of WAVELENGTH_N_FRONTS (the band allowing) with >= WAVELENGTH_PPW elements per shear wavelength at
 # load.k2a, else the family's 72. Measured (benchmarks/element_families.py, docs/performance.md, "Element
@@ -126,6 +134,9 @@ CONTACT = {
     "step": (1.0, float, lambda v: 1e-4 <= v <= 1e4, "Douglas-Rachford step gamma [mu/a per radian], 1e-4..1e4"),
     "min_ppw": (AUTO, float, lambda v: 0 <= v <= 100,
                 "auto or elements per wavelength below which a harmonic takes the impedance closure, 0..100"),
+    "closure_from": (AUTO, int, lambda v: 0 <= v <= 127,
+                     "auto or the harmonic order from which a harmonic with k*k2a >= EDGE_KS takes the closure "
+                     "although the mesh resolves it (0: never), 0..127"),
     "anderson": (5, int, lambda v: 0 <= v <= 50, "Anderson mixing memory (0 = plain iteration), 0..50"),
     "report_every": (50, int, lambda v: v >= 1, "print the residual every n-th iteration (and the last), >= 1"),
     "error_estimate": ("none", str, lambda v: v in ("none", "refine"),

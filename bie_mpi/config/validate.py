@@ -5,15 +5,15 @@ import difflib
 import math
 
 from ..bem import mesh as meshmod
-from .schema import (AUTO, CONTACT, FAMILY_AUTO, REQUIRED, RETIRED, SCHEMA, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW,
+from .schema import (AUTO, CONTACT, EDGE_KS, FAMILY_AUTO, REQUIRED, RETIRED, SCHEMA, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW,
                      CaseError)
 
 
 def wavelength_n_front(case, top=None):
     """n_front auto of a case whose family has WAVELENGTH_N_FRONTS: the smallest the band admits with
     >= WAVELENGTH_PPW elements per shear wavelength at load.k2a (bem.mesh.Mesh.h) and, with contact,
-    top = (k, min_ppw): the highest harmonic k·k2a at >= min_ppw, so that every harmonic is assembled
-    and none is on the closure; else the family's (FAMILY_AUTO). band_rings and front_grading must be
+    top = (k, min_ppw): the highest harmonic below contact.closure_from's edge closure at >= min_ppw, so
+    that no harmonic is on the closure for want of elements; else the family's (FAMILY_AUTO). band_rings and front_grading must be
     resolved."""
     mesh, k2a = case["mesh"], case["load"]["k2a"]
     aspect = case["crack"]["b"] / case["crack"]["a"]
@@ -27,22 +27,27 @@ def wavelength_n_front(case, top=None):
     return FAMILY_AUTO[mesh["element"]]["n_front"]
 
 
-def _highest_harmonic(case, as_contact):
-    """(k, min_ppw) of the highest harmonic of a contact case, or of the friction runs a no-contact case
-    shares its mesh with (as_contact: their contact section, or True for its defaults); None without."""
+def _highest_assembled(case, as_contact):
+    """(k, min_ppw): the highest harmonic not on the edge closure by order (contact.closure_from, EDGE_KS) of a
+    contact case, or of the friction runs a no-contact case shares its mesh with (as_contact: their contact
+    section, or True for its defaults)."""
     contact = case["contact"] if case["contact"] is not None else (as_contact if isinstance(as_contact, dict) else {})
-    harmonics, min_ppw = contact.get("harmonics"), contact.get("min_ppw")
-    if not isinstance(harmonics, int) or isinstance(harmonics, bool):
-        harmonics = CONTACT["harmonics"][0]     # unset (or invalid: the friction runs' validation says so)
-    if not isinstance(min_ppw, (int, float)) or isinstance(min_ppw, bool):
-        min_ppw = AUTO
-    return 2 * harmonics - 1, FAMILY_AUTO[case["mesh"]["element"]]["min_ppw"] if min_ppw == AUTO else min_ppw
+    family = FAMILY_AUTO[case["mesh"]["element"]]
+    got = {key: contact.get(key) for key in ("harmonics", "min_ppw", "closure_from")}
+    for key, typ in (("harmonics", int), ("min_ppw", (int, float)), ("closure_from", int)):
+        if not isinstance(got[key], typ) or isinstance(got[key], bool):
+            got[key] = AUTO     # unset (or invalid: the friction runs' validation says so)
+    harmonics = CONTACT["harmonics"][0] if got["harmonics"] == AUTO else got["harmonics"]
+    start = family["closure_from"] if got["closure_from"] == AUTO else got["closure_from"]
+    k2a = case["load"]["k2a"]
+    top = max([k for k in range(1, 2 * harmonics, 2) if not (start and k >= start and k * k2a >= EDGE_KS)], default=1)
+    return top, family["min_ppw"] if got["min_ppw"] == AUTO else got["min_ppw"]
 
 
 def _resolve_auto(case, as_contact):
     """Replace `auto`: the mesh and min_ppw of the element family (schema.FAMILY_AUTO); the default family's
     n_front by the wavelength (wavelength_n_front: with contact, or as_contact, the mesh on which every
-    harmonic is assembled if one of WAVELENGTH_N_FRONTS is, else 72); for piecewise constants the tip fit
+    harmonic below the edge closure by order is assembled if one of WAVELENGTH_N_FRONTS is, else 72); for piecewise constants the tip fit
     on min(4, band_rings) rows (the most accurate one-mesh fit in docs/figures/speed_accuracy.png)."""
     mesh, solver = case["mesh"], case["solver"]
     family = FAMILY_AUTO[mesh["element"]]
@@ -52,9 +57,11 @@ def _resolve_auto(case, as_contact):
         if mesh[key] == AUTO:
             mesh[key] = family[key]
     if adapt:
-        mesh["n_front"] = wavelength_n_front(case, _highest_harmonic(case, as_contact) if contact else None)
-    if case["contact"] is not None and case["contact"]["min_ppw"] == AUTO:
-        case["contact"]["min_ppw"] = family["min_ppw"]
+        mesh["n_front"] = wavelength_n_front(case, _highest_assembled(case, as_contact) if contact else None)
+    if case["contact"] is not None:
+        for key in ("min_ppw", "closure_from"):
+            if case["contact"][key] == AUTO:
+                case["contact"][key] = family[key]
     if mesh["element"] != "constant":
         # the √-weighted families read the SIFs from φ at the front (results.sif.FrontValues): no fit over rows
         solver["sif_rows"] = 0 if solver["sif_rows"] == AUTO else solver["sif_rows"]
@@ -71,9 +78,21 @@ def refined_n_front(n_front, factor=REFINE_FACTOR):
     return 4 * int(math.ceil(n_front * factor / 4 - 1e-9))
 
 
+def refined_closure_from(closure_from, times=1):
+    """contact.closure_from refined: each time the order from which the edge closure serves by order is about
+    doubled (2k − 1: 13 → 25 → 49); 0 (never) stays 0."""
+    for _ in range(times):
+        closure_from = 2 * closure_from - 1 if closure_from else 0
+    return closure_from
+
+
 def refined_case(case):
-    """The resolved case with n_front × REFINE_FACTOR: the mesh knob of contact.error_estimate: refine."""
-    return {**case, "mesh": {**case["mesh"], "n_front": refined_n_front(case["mesh"]["n_front"])}}
+    """The resolved case with n_front × REFINE_FACTOR and, with contact, closure_from refined (refined_closure_from):
+    the mesh-and-closure knob of contact.error_estimate: refine."""
+    out = {**case, "mesh": {**case["mesh"], "n_front": refined_n_front(case["mesh"]["n_front"])}}
+    if case["contact"] is not None:
+        out["contact"] = {**case["contact"], "closure_from": refined_closure_from(case["contact"]["closure_from"])}
+    return out
 
 
 def short_repr(value, limit=80):

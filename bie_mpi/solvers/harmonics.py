@@ -70,19 +70,19 @@ class ImpedanceSystem:
 class HarmonicSet:
     """The systems S_k: assembled and factorised on this rank's group; `apply` runs them all (collective).
 
-    A harmonic whose shear wavelength spans fewer than `min_ppw` element sizes is not resolved by
-    the mesh (its collocation operator is then not even passive); it takes the local closure of the operator
-    (ImpedanceSystem: i k·k2a/2, with the half-plane edge response for the √-weighted families), on rank 0.
+    The harmonics `closed` (closed_orders: too few elements per wavelength for the mesh, where the collocation
+    operator is not even passive, or high enough that the edge closure serves) take the local closure of the
+    operator (ImpedanceSystem: i k·k2a/2, with the half-plane edge response for the √-weighted families), on rank 0.
     """
 
-    def __init__(self, comm, operator_for, n_el, orders, shifts, min_ppw, log=None, free=False, reuse=None):
+    def __init__(self, comm, operator_for, n_el, orders, shifts, closed, log=None, free=False, reuse=None):
         """operator_for(k) → Operator at frequency k·ω (physics side; built lazily per owned harmonic);
-        shifts[j] = γ λ_k added to the diagonal of harmonic j; free: also factorise H_1 itself
+        shifts[j] = γ λ_k added to the diagonal of harmonic j; closed: the orders on the closure; free: also factorise H_1 itself
         (the no-contact problem) from the same assembled block; reuse: another HarmonicSet of the same
         operators whose assembled rows serve the orders both hold (factorised anew with these shifts)."""
         self.comm, self.orders, self.n_el = comm, [int(k) for k in orders], n_el
         ops = {j: operator_for(k) for j, k in enumerate(self.orders)}
-        self.resolved = [j for j in ops if ops[j].points_per_wavelength() >= min_ppw]
+        self.resolved = [j for j in ops if self.orders[j] not in set(closed)]
         self.closure = {j: ImpedanceSystem(ops[j].impedance(), complex(shifts[j])) for j in ops if j not in self.resolved}
         groups = max(1, min(comm.size, len(self.resolved)))
         self.color = comm.rank % groups
@@ -123,8 +123,8 @@ class HarmonicSet:
                 log(f"harmonic k = {self.orders[j]}: assembled and factorised on group {self.color} "
                     f"({op.points_per_wavelength():.1f} elements per wavelength)")
         if log and comm.rank == 0 and self.closure:
-            log(f"harmonics k = {', '.join(str(self.orders[j]) for j in self.closure)}: fewer than {min_ppw:g} "
-                f"elements per wavelength, impedance closure")
+            log(f"harmonics k = {', '.join(str(self.orders[j]) for j in self.closure)}: local closure "
+                f"({'edge' if np.ndim(next(iter(self.closure.values())).z) == 3 else 'plane-wave impedance'})")
         comm.Barrier()
 
     def apply(self, rhs):

@@ -43,7 +43,7 @@ class StaticRows:
 def _factorised(st, frictions, comm):
     """(TimeGrid or None, HarmonicSet): the systems every friction value of the task shares."""
     if all(f is None for f in frictions):               # no contact at all: H_1 alone
-        return None, HarmonicSet(comm, st.operator, st.n, [1], [0.0], 0.0, free=True)
+        return None, HarmonicSet(comm, st.operator, st.n, [1], [0.0], (), free=True)
     return st.contact_set(comm, free=None in frictions)
 
 

@@ -62,19 +62,19 @@ def test_auto_only_where_allowed(key, value):
 
 
 @pytest.mark.parametrize("element, want", [
-    ("constant", {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0}),
-    ("sqrt_quadratic", {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 2.0}),
-    ("sqrt_constant", {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 55.0})])
+    ("constant", {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0, "closure_from": 0}),
+    ("sqrt_quadratic", {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 2.0, "closure_from": 0}),
+    ("sqrt_constant", {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 55.0, "closure_from": 0})])
 def test_auto_follows_the_element_family(element, want):
     """mesh.n_front, band_rings, front_grading and contact.min_ppw `auto` are the family's (FAMILY_AUTO);
     the √-weighted families read K from φ at the front: no rows, one mesh."""
     raw = minimal()
     raw["mesh"] = {"element": element}
-    raw["load"]["k2a"] = 3.0                  # the default family's n_front with contact: its 72 from k2a 0.9 up
+    raw["load"]["k2a"] = 5.0                  # the default family's n_front with contact: its 72 from k2a 4 up
     raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0}
     case = validate(raw)
     got = {k: case["mesh"][k] for k in ("n_front", "band_rings", "front_grading")}
-    assert {**got, "min_ppw": case["contact"]["min_ppw"]} == want
+    assert {**got, "min_ppw": case["contact"]["min_ppw"], "closure_from": case["contact"]["closure_from"]} == want
     if element != "constant":
         assert case["solver"]["sif_rows"] == 0
 
@@ -95,23 +95,29 @@ def test_sqrt_quadratic_n_front_auto_follows_the_wavelength_without_contact(b, k
     assert validate({**copy.deepcopy(raw), "mesh": {"element": "sqrt_quadratic", "n_front": 96}})["mesh"]["n_front"] == 96
 
 
-@pytest.mark.parametrize("b, k2a, harmonics, want", [
-    (1.0, 0.0, 16, 40), (1.0, 0.5, 16, 40), (1.0, 0.6, 16, 48), (1.0, 0.7, 16, 56), (1.0, 1.0, 16, 72),
-    (1.0, 1.0, 8, 40), (1.0, 1.5, 8, 56), (0.5, 0.5, 16, 48), (0.5, 1.0, 16, 64), (0.5, 3.0, 16, 72)])
-def test_sqrt_quadratic_n_front_auto_with_contact_assembles_every_harmonic(b, k2a, harmonics, want):
-    """With contact: the smallest of WAVELENGTH_N_FRONTS on which the highest harmonic k = 2K − 1 has
-    >= min_ppw elements per wavelength (none on the closure; the mesh then moves R by < 1e-4: README,
+@pytest.mark.parametrize("b, k2a, harmonics, closure_from, want", [
+    (1.0, 0.0, 16, 0, 40), (1.0, 0.5, 16, 0, 40), (1.0, 0.6, 16, 0, 48), (1.0, 0.7, 16, 0, 56), (1.0, 1.0, 16, 0, 72),
+    (1.0, 1.0, 8, 0, 40), (1.0, 1.5, 8, 0, 56), (0.5, 0.5, 16, 0, 48), (0.5, 1.0, 16, 0, 64), (0.5, 3.0, 16, 0, 72),
+    (1.0, 1.0, 16, 13, 40), (1.0, 2.0, 16, 13, 56), (1.0, 3.0, 16, 13, 72)])
+def test_sqrt_quadratic_n_front_auto_with_contact_assembles_every_harmonic(b, k2a, harmonics, closure_from, want):
+    """With contact: the smallest of WAVELENGTH_N_FRONTS on which the highest harmonic (below the edge closure
+    by order when contact.closure_from is set: k < closure_from or k·k2a < EDGE_KS) has >= min_ppw elements
+    per wavelength (none on the closure for want of elements; the mesh then moves R by < 1e-4: README,
     "Frictional contact"), else 72; a no-contact curve on the friction runs' factorisations gets the same."""
     from bie_mpi.bem import mesh as meshmod
-    from bie_mpi.config.schema import FAMILY_AUTO
+    from bie_mpi.config.schema import EDGE_KS, FAMILY_AUTO
     raw = minimal()
     raw["crack"]["b"], raw["load"]["k2a"], raw["mesh"] = b, k2a, {"element": "sqrt_quadratic"}
     contact = {"friction": 0.3, "normal_pressure": 1.0, "harmonics": harmonics}
+    if closure_from:
+        contact["closure_from"] = closure_from
     case = validate({**copy.deepcopy(raw), "contact": contact})
     assert case["mesh"]["n_front"] == want
     if want < 72:
-        ppw = meshmod.build(case).points_per_wavelength((2 * harmonics - 1) * k2a)
+        top = max(k for k in range(1, 2 * harmonics, 2) if not closure_from or k < closure_from or k * k2a < EDGE_KS)
+        ppw = meshmod.build(case).points_per_wavelength(top * k2a)
         assert ppw >= FAMILY_AUTO["sqrt_quadratic"]["min_ppw"] == case["contact"]["min_ppw"]
+        assert case["contact"]["closure_from"] == (closure_from or FAMILY_AUTO["sqrt_quadratic"]["closure_from"])
     assert validate(copy.deepcopy(raw), as_contact=contact)["mesh"]["n_front"] == want
 
 

@@ -44,7 +44,7 @@ def make_case(k2a, g, harmonics=8, n_front=64, element="constant", **contact):
 def solve(st, g, orders=None):
     c = st.case["contact"]
     grid = friction.TimeGrid(odd_orders(c["harmonics"]) if orders is None else orders)
-    hset = HarmonicSet(COMM, st.operator, st.n, grid.orders, c["step"] * grid.rate, c["min_ppw"])
+    hset = HarmonicSet(COMM, st.operator, st.n, grid.orders, c["step"] * grid.rate, st.closed_orders(grid.orders))
     state = friction.solve(hset, grid, st.n, g, c, COMM, lambda m: None)
     hset.destroy()
     return grid, state
@@ -194,7 +194,7 @@ def test_small_friction_gives_no_contact_and_friction_lowers_sif():
     st = Setting(make_case(1.0, 0.3))
     c = st.case["contact"]
     grid = friction.TimeGrid(odd_orders(c["harmonics"]))
-    hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"])
+    hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, st.closed_orders(grid.orders))
     peaks = []
     for g in (1e-5, 0.02, 0.3, 0.6):                         # one set of factorisations for all g
         state = friction.solve(hset, grid, st.mesh.n, g, c, COMM, lambda m: None)

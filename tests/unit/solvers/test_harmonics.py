@@ -14,6 +14,7 @@ from bie_mpi.bem.operator import Operator  # noqa: E402
 from bie_mpi.config import build_case  # noqa: E402
 from bie_mpi.solvers import friction  # noqa: E402
 from bie_mpi.solvers.friction import odd_orders  # noqa: E402
+from bie_mpi.solvers.closure import closed_orders  # noqa: E402
 from bie_mpi.solvers.harmonics import HarmonicSet  # noqa: E402
 
 COMM = MPI.COMM_SELF
@@ -38,8 +39,9 @@ def _set(st, shift_scale=1.0, min_ppw=None, free=False):
     c = st.case["contact"]
     grid = friction.TimeGrid(odd_orders(c["harmonics"]))
     shifts = shift_scale * c["step"] * grid.rate
-    hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, shifts,
-                       c["min_ppw"] if min_ppw is None else min_ppw, free=free)
+    closed = st.closed_orders(grid.orders) if min_ppw is None else closed_orders(
+        st.mesh, st.k2a, grid.orders, min_ppw, c["closure_from"])
+    hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, shifts, closed, free=free)
     return grid, shifts, hset
 
 

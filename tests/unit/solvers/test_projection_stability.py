@@ -54,8 +54,8 @@ def problems():
         st = Setting(make_case(k2a))
         c = st.case["contact"]
         grid = friction.TimeGrid(odd_orders(c["harmonics"]))
-        shifted = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"])
-        plain = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, 0 * grid.rate, c["min_ppw"])
+        shifted = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, st.closed_orders(grid.orders))
+        plain = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, 0 * grid.rate, st.closed_orders(grid.orders))
         out[k2a] = (st, grid, shifted, plain)
     yield out
     for _, _, shifted, plain in out.values():

@@ -103,7 +103,7 @@ def test_ksp_that_gives_up_is_a_one_line_solve_error(st, options):
 def test_harmonic_set_names_the_harmonic(st, options):
     c = st.case["contact"]
     grid = friction.TimeGrid(friction.odd_orders(c["harmonics"]))
-    hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, c["min_ppw"], free=True)
+    hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, c["step"] * grid.rate, st.closed_orders(grid.orders), free=True)
     rhs = np.stack([_rhs(st.mesh.n, seed) for seed in range(len(grid.orders))])
     with pytest.raises(SolveError, match=r"^harmonic k = 1: linear solve residual .* > 1e-09 \(gmres/jacobi\)"):
         hset.apply(rhs)
