@@ -27,6 +27,7 @@ compared with MemAvailable from /proc/meminfo.
 import numpy as np
 
 from .. import config
+from ..config.schema import EDGE_KS
 from ..bem.basis import points_per_element
 from ..solvers.closure import closed_orders
 from ..solvers.friction import odd_orders
@@ -75,7 +76,7 @@ def resolved_harmonics(case, mesh):
     if c is None:
         return 1
     orders = odd_orders(c["harmonics"])
-    return len(orders) - len(closed_orders(mesh, case["load"]["k2a"], orders, c["min_ppw"], c["closure_from"]))
+    return len(orders) - len(closed_orders(mesh, case["load"]["k2a"], orders, c["min_ppw"], c["closure_from"], EDGE_KS))
 
 
 def estimate(case, mesh, ranks, complex_build=True, free_system=False):

@@ -5,6 +5,7 @@ Internally lengths are in a, tractions in τ, Δu in τa/μ; results.groups scal
 import numpy as np
 
 from .. import config
+from ..config.schema import EDGE_KS
 from ..bem import mesh as meshmod
 from ..bem.material import Material
 from ..bem import rays
@@ -74,7 +75,7 @@ class Setting:
     def closed_orders(self, orders):
         """The orders of `orders` on the closure (solvers.harmonics.closed_orders with the contact keys)."""
         c = self.case["contact"]
-        return closed_orders(self.mesh, self.k2a, orders, c["min_ppw"], c["closure_from"])
+        return closed_orders(self.mesh, self.k2a, orders, c["min_ppw"], c["closure_from"], EDGE_KS)
 
     def sif(self, du, orders=None, closed=None):
         """Complex (K_II, K_III) at the sorted stations from Δu (..., N, 2). With orders (du (K, N, 2), harmonic

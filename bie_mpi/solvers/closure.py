@@ -1,10 +1,10 @@
 """Which harmonics of a contact run take the local closure instead of an assembled system (no PETSc here:
 the memory estimate and the sweep runner use it too)."""
-from ..config.schema import EDGE_KS
 
 
-def closed_orders(mesh, k2a, orders, min_ppw, closure_from):
+def closed_orders(mesh, k2a, orders, min_ppw, closure_from, edge_ks):
     """The orders on the closure: fewer than min_ppw elements per shear wavelength at k·k2a on the mesh, or
-    (closure_from > 0) k >= closure_from with k·k2a >= EDGE_KS, where the edge closure serves (config.schema)."""
+    (closure_from > 0) k >= closure_from with k·k2a >= edge_ks, where the edge closure serves
+    (contact.min_ppw, contact.closure_from, config.schema.EDGE_KS)."""
     return [int(k) for k in orders if mesh.points_per_wavelength(k * k2a) < min_ppw
-            or (closure_from and k >= closure_from and k * k2a >= EDGE_KS)]
+            or (closure_from and k >= closure_from and k * k2a >= edge_ks)]

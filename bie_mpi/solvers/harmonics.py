@@ -123,8 +123,9 @@ class HarmonicSet:
                 log(f"harmonic k = {self.orders[j]}: assembled and factorised on group {self.color} "
                     f"({op.points_per_wavelength():.1f} elements per wavelength)")
         if log and comm.rank == 0 and self.closure:
-            log(f"harmonics k = {', '.join(str(self.orders[j]) for j in self.closure)}: local closure "
-                f"({'edge' if np.ndim(next(iter(self.closure.values())).z) == 3 else 'plane-wave impedance'})")
+            edge = np.ndim(next(iter(self.closure.values())).z) == 3
+            log(f"harmonics k = {', '.join(str(self.orders[j]) for j in self.closure)}: "
+                f"{'edge closure (plane-wave impedance and the half-plane response at the front)' if edge else 'impedance closure'}")
         comm.Barrier()
 
     def apply(self, rhs):

@@ -66,11 +66,11 @@ def test_memory_estimate_covers_a_contact_run():
 
 
 def test_memory_estimate_covers_the_default_family_contact_run():
-    """cases/penny_friction.yaml (sqrt_quadratic 72, 4 of 16 harmonics assembled, complex), `/usr/bin/time`
-    of the CLI run: 0.483 GB peak per rank on 1 rank, 0.388 GB on 2 (the largest of 3 runs); covered,
+    """cases/penny_friction.yaml (sqrt_quadratic 72, 15 of 16 harmonics assembled, complex), `/usr/bin/time`
+    of the CLI run: 1.043 GB peak per rank on 1 rank, 0.684 GB on 2 (23 December 2026); covered,
     overstated by at most 25 %."""
     case = casemod.validate(yaml.safe_load((REPO_ROOT / "cases" / "penny_friction.yaml").read_text()))
-    for ranks, measured in ((1, 0.483e9), (2, 0.388e9)):
+    for ranks, measured in ((1, 1.043e9), (2, 0.684e9)):
         est = memory.estimate(case, meshmod.build(case), ranks=ranks)["per_rank"]
         assert measured <= est <= 1.25 * measured, (ranks, est)
 
@@ -214,12 +214,14 @@ def test_error_estimate_counts_the_refined_mesh():
 
 
 def test_memory_estimate_covers_a_seed_sweep_task():
-    """jobs/seed_figs.yaml task 1 (penny, k2a = 0.1, sqrt_quadratic 72: 16 harmonics assembled, 8 per rank,
-    plus the unshifted H_1 of its no-contact curve), `/usr/bin/time -v` of `mpirun -n 2 python -m
-    bie_mpi.sweep task`: 0.700 GB peak per rank; covered, overstated by at most 25 %."""
+    """jobs/seed_figs.yaml tasks 1 (penny, k2a = 0.1: n_front 40, 16 harmonics assembled) and 10 (k2a = 1:
+    n_front 72, 15 assembled), each with the unshifted H_1 of its no-contact curve, `/usr/bin/time` of
+    `mpirun -n 2 python -m bie_mpi.sweep task` (23 December 2026): 0.262 and 0.709 GB peak per rank;
+    covered, overstated by at most 25 %."""
     from bie_mpi.app.sweep.estimate import estimate
     from bie_mpi.app.sweep.spec import FRICTION_KEY, check_spec, spec_case, tasks
     spec, base, _, _ = check_spec(str(REPO_ROOT / "jobs" / "seed_figs.yaml"))
-    params = dict(tasks(spec)[1][1])
-    mem = estimate(spec_case(spec, base, params, 0.02), spec[FRICTION_KEY])[0]
-    assert 0.700e9 <= mem <= 1.25 * 0.700e9, mem
+    for task, measured in ((1, 0.262e9), (10, 0.709e9)):
+        params = dict(tasks(spec)[task][1])
+        mem = estimate(spec_case(spec, base, params, 0.02), spec[FRICTION_KEY])[0]
+        assert measured <= mem <= 1.25 * measured, (task, mem)

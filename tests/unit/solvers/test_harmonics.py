@@ -14,6 +14,7 @@ from bie_mpi.bem.operator import Operator  # noqa: E402
 from bie_mpi.config import build_case  # noqa: E402
 from bie_mpi.solvers import friction  # noqa: E402
 from bie_mpi.solvers.friction import odd_orders  # noqa: E402
+from bie_mpi.config.schema import EDGE_KS  # noqa: E402
 from bie_mpi.solvers.closure import closed_orders  # noqa: E402
 from bie_mpi.solvers.harmonics import HarmonicSet  # noqa: E402
 
@@ -40,7 +41,7 @@ def _set(st, shift_scale=1.0, min_ppw=None, free=False):
     grid = friction.TimeGrid(odd_orders(c["harmonics"]))
     shifts = shift_scale * c["step"] * grid.rate
     closed = st.closed_orders(grid.orders) if min_ppw is None else closed_orders(
-        st.mesh, st.k2a, grid.orders, min_ppw, c["closure_from"])
+        st.mesh, st.k2a, grid.orders, min_ppw, c["closure_from"], EDGE_KS)
     hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, shifts, closed, free=free)
     return grid, shifts, hset
 
