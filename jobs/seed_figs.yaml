@@ -1,9 +1,10 @@
 # The seed's Figs 3-6: |K_II/K_st| at beta = 0 and |K_III/K_st| at beta = 90 deg against k2a,
 # a/b = 1 and 2, curves: no contact, k_tau = 0.02 and 0.3 (q_n = 1, tau = 1: g/tau = k_tau).
 # One task per (b, k2a): its three friction values share the assembled and factorised harmonics.
-# The mesh is the base case's default (sqrt_quadratic, 72 front elements): without contact within 0.1 %
-# of the independent values for 0 <= k2a <= 6; with friction the error is mostly the impedance closure of
-# the harmonics it does not resolve (README, "The error of a friction result").
+# The mesh is the base case's default (sqrt_quadratic, n_front auto): with friction values in a task, the
+# coarsest of 40-72 on which every harmonic is assembled (72 from k2a = 0.9 on the penny), shared by the
+# no-contact curve (within 0.1 % of the independent values for 0 <= k2a <= 6); with friction the error is
+# mostly the edge closure of the harmonics the mesh cannot assemble (README, "The error of a friction result").
 #   python -m bie_mpi.sweep list jobs/seed_figs.yaml --dry-run
 #   python -m bie_mpi.sweep run jobs/seed_figs.yaml --jobs 1 --ranks 2      (or jobs/sweep.sbatch)
 #   python -m bie_mpi.sweep merge jobs/seed_figs.yaml results/seed_figs.h5

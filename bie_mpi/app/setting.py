@@ -73,7 +73,7 @@ class Setting:
                         near_factor=self.sv["near_factor"], static_cache=self.static_cache)
 
     def closed_orders(self, orders):
-        """The orders of `orders` on the closure (solvers.harmonics.closed_orders with the contact keys)."""
+        """The orders of `orders` on the closure (solvers.closure.closed_orders with the contact keys)."""
         c = self.case["contact"]
         return closed_orders(self.mesh, self.k2a, orders, c["min_ppw"], c["closure_from"], EDGE_KS)
 

@@ -15,9 +15,9 @@ exact (derived in docs/performance.md, "The edge closure"):
       Rayleigh wave the in-plane edge also launches is not modelled).
 
 d is the distance to the front, n the in-plane outward normal and t = e3 × n at the nearest front point.
-Checked against assembled solutions of the penny at k2a 6–20 (tests/unit/bem/test_edge.py): the phase
-and the √k_s law hold; what the half-plane leaves out (curvature, waves from the rest of the front) is
-O((k_s a)^{-1/2}).
+Checked against assembled solutions of the penny and the a/b = 2 ellipse at k2a 6–20 (docs/performance.md;
+tests/unit/bem/test_edge.py runs two of them): the phase and the √k_s law hold, the magnitude within
+12–30 %; what the half-plane leaves out (curvature, waves from the rest of the front) is O((k_s a)^{-1/2}).
 """
 import numpy as np
 

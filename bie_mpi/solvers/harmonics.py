@@ -82,7 +82,8 @@ class HarmonicSet:
         operators whose assembled rows serve the orders both hold (factorised anew with these shifts)."""
         self.comm, self.orders, self.n_el = comm, [int(k) for k in orders], n_el
         ops = {j: operator_for(k) for j, k in enumerate(self.orders)}
-        self.resolved = [j for j in ops if self.orders[j] not in set(closed)]
+        closed = set(closed)
+        self.resolved = [j for j in ops if self.orders[j] not in closed]
         self.closure = {j: ImpedanceSystem(ops[j].impedance(), complex(shifts[j])) for j in ops if j not in self.resolved}
         groups = max(1, min(comm.size, len(self.resolved)))
         self.color = comm.rank % groups
