@@ -13,8 +13,8 @@ def wavelength_n_front(case, top=None):
     """n_front auto of a case whose family has WAVELENGTH_N_FRONTS: the smallest the band admits with
     >= WAVELENGTH_PPW elements per shear wavelength at load.k2a (bem.mesh.Mesh.h) and, with contact,
     top = (k, min_ppw): the highest harmonic below contact.closure_from's edge closure at >= min_ppw, so
-    that no harmonic is on the closure for want of elements; else the family's (FAMILY_AUTO). band_rings and front_grading must be
-    resolved."""
+    that no harmonic is on the closure for want of elements; else the family's (FAMILY_AUTO).
+    band_rings and front_grading must be resolved."""
     mesh, k2a = case["mesh"], case["load"]["k2a"]
     aspect = case["crack"]["b"] / case["crack"]["a"]
     lowest = meshmod.min_n_front(aspect, mesh["band_rings"], mesh["front_ratio"])
@@ -47,8 +47,9 @@ def _highest_assembled(case, as_contact):
 def _resolve_auto(case, as_contact):
     """Replace `auto`: the mesh and min_ppw of the element family (schema.FAMILY_AUTO); the default family's
     n_front by the wavelength (wavelength_n_front: with contact, or as_contact, the mesh on which every
-    harmonic below the edge closure by order is assembled if one of WAVELENGTH_N_FRONTS is, else 72); for piecewise constants the tip fit
-    on min(4, band_rings) rows (the most accurate one-mesh fit in docs/figures/speed_accuracy.png)."""
+    harmonic below the edge closure by order is assembled if one of WAVELENGTH_N_FRONTS is, else 72);
+    for piecewise constants the tip fit on min(4, band_rings) rows (the most accurate one-mesh fit in
+    docs/figures/speed_accuracy.png)."""
     mesh, solver = case["mesh"], case["solver"]
     family = FAMILY_AUTO[mesh["element"]]
     contact = case["contact"] is not None or bool(as_contact)
