@@ -113,7 +113,10 @@ class WeightedOperator(Operator):
     def impedance(self):
         """The edge closure of an unresolved harmonic (bem.edge): per point a 2×2 Z_p (n, 2, 2), the plane-wave
         impedance i k2a/2 corrected by the half-plane response within a wavelength of the front."""
-        return EdgeClosure(self.points, self.mesh.aspect, self.nu).impedance(self.k2a)
+        cache = self.static_cache if self.static_cache is not None else {}
+        if "edge" not in cache:                 # geometry only: one per mesh, whatever the harmonic
+            cache["edge"] = EdgeClosure(self.points, self.mesh.aspect, self.nu)
+        return cache["edge"].impedance(self.k2a)
 
     @property
     def columns(self):
