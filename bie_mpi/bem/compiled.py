@@ -4,8 +4,8 @@ pair k = (p, e) of a list,
     out[p, e, j, c] = Σ_q F_c(y_eq − x_p) W[e, q, j],    (F_1, F_2, F_3) = (F11, F12, F22),
 
 with F the static kernel (A0 δ + B0 r̂ r̂)/(4π r³) or the dynamic remainder (dA δ + dB r̂ r̂)/(4π r³),
-(dA, dB)(k2 r) by the 4-point Lagrange interpolation of kernels.CoefficientTable. One fused loop per
-pair: no (pairs × nodes) temporaries, about 25 flops per node plus 6 per node and function (static),
+(dA, dB)(k2 r) by the 4-point Lagrange interpolation of kernels.CoefficientTable. Per pair the kernel at
+the nodes, then a short dot product per function: no (pairs × nodes) temporaries, about 25 flops per node plus 6 per node and function (static),
 twice that in complex arithmetic (dynamic). Why compiled: NumPy ran these sums at ~0.16 Gflop/s
 through its temporaries (docs/performance.md, "Assembly speed"). Compiled once per machine and cached
 next to this file (numba cache=True).
@@ -47,49 +47,82 @@ def table_coefficients(r, k2, step, table):
     return dA, dB
 
 
-@njit(cache=True, nogil=True)
-def _accumulate(out, p, e, wts, q, f11, f12, f22):
-    """out[p, e, j] += (F11, F12, F22) · wts[e, q, j] for every function j."""
+@njit(cache=True, nogil=True, fastmath=True)
+def _contract(out, p, e, wts, f1, f2, f3):
+    """out[p, e, j] = Σ_q (F11, F12, F22)[q] · wts[e, q, j] for every function j (the kernel at the nodes
+    first, then one short dot product per function: vectorised, no stores per node)."""
     for j in range(wts.shape[2]):
-        w = wts[e, q, j]
-        out[p, e, j, 0] += f11 * w
-        out[p, e, j, 1] += f12 * w
-        out[p, e, j, 2] += f22 * w
+        a1 = a2 = a3 = f1[0] * 0.0
+        for q in range(f1.shape[0]):
+            w = wts[e, q, j]
+            a1 += f1[q] * w
+            a2 += f2[q] * w
+            a3 += f3[q] * w
+        out[p, e, j, 0], out[p, e, j, 1], out[p, e, j, 2] = a1, a2, a3
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=True)
 def static_rule_sums(x, pair_p, pair_e, pts, wts, A0, B0, out):
     """out[p, e] = Σ_q F_static(pts[e, q] − x[p]) ⊗ wts[e, q] for each pair (real)."""
+    Q = pts.shape[1]
+    f1, f2, f3 = np.empty(Q), np.empty(Q), np.empty(Q)
     for k in range(pair_p.shape[0]):
         p, e = pair_p[k], pair_e[k]
         x1, x2 = x[p, 0], x[p, 1]
-        out[p, e] = 0.0
-        for q in range(pts.shape[1]):
+        for q in range(Q):
             r1, r2 = pts[e, q, 0] - x1, pts[e, q, 1] - x2
             rr = r1 * r1 + r2 * r2
             s = INV_4PI / (rr * np.sqrt(rr))
             sb = s * B0 / rr
-            f11, f12, f22 = s * A0 + sb * r1 * r1, sb * r1 * r2, s * A0 + sb * r2 * r2
-            _accumulate(out, p, e, wts, q, f11, f12, f22)
+            f1[q], f2[q], f3[q] = s * A0 + sb * r1 * r1, sb * r1 * r2, s * A0 + sb * r2 * r2
+        _contract(out, p, e, wts, f1, f2, f3)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=True)
 def dynamic_rule_sums(x, pair_p, pair_e, pts, wts, k2, step, table, out):
     """out[p, e] = Σ_q ΔF(pts[e, q] − x[p]) ⊗ wts[e, q] for each pair (complex); (dA, dB) from `table`
     (_interpolate)."""
+    Q = pts.shape[1]
+    f1, f2, f3 = np.empty(Q, np.complex128), np.empty(Q, np.complex128), np.empty(Q, np.complex128)
     for k in range(pair_p.shape[0]):
         p, e = pair_p[k], pair_e[k]
         x1, x2 = x[p, 0], x[p, 1]
-        out[p, e] = 0.0
-        for q in range(pts.shape[1]):
+        for q in range(Q):
             r1, r2 = pts[e, q, 0] - x1, pts[e, q, 1] - x2
             rr = r1 * r1 + r2 * r2
             r = np.sqrt(rr)
             dA, dB = _interpolate(table, k2 * r / step)
             s = INV_4PI / (rr * r)
             sa, sb = s * dA, s * dB / rr
-            f11, f12, f22 = sa + sb * (r1 * r1), sb * (r1 * r2), sa + sb * (r2 * r2)
-            _accumulate(out, p, e, wts, q, f11, f12, f22)
+            f1[q], f2[q], f3[q] = sa + sb * (r1 * r1), sb * (r1 * r2), sa + sb * (r2 * r2)
+        _contract(out, p, e, wts, f1, f2, f3)
+
+
+@njit(cache=True, nogil=True, fastmath=True)
+def dynamic_radial_moments(R, u, base, k2, step, table):
+    """The radial moments Σ_u (dA, dB)(k2 r) base r^m, m = 0, 1, 2, along every ray (r = R u): iso, aniso
+    (3, K, V, nt) for bem.rays.dynamic_integral; R (K, V, nt), u (nu,), base (K, V, nt, nu)."""
+    K, V, T = R.shape
+    iso = np.zeros((3, K, V, T), dtype=np.complex128)
+    aniso = np.zeros((3, K, V, T), dtype=np.complex128)
+    for k in range(K):
+        for v in range(V):
+            for t in range(T):
+                i0 = i1 = i2 = a0 = a1 = a2 = 0j
+                for n in range(u.shape[0]):
+                    r = R[k, v, t] * u[n]
+                    dA, dB = _interpolate(table, k2 * r / step)
+                    b = base[k, v, t, n]
+                    dA, dB = dA * b, dB * b
+                    i0 += dA
+                    a0 += dB
+                    i1 += dA * r
+                    a1 += dB * r
+                    i2 += dA * (r * r)
+                    a2 += dB * (r * r)
+                iso[0, k, v, t], iso[1, k, v, t], iso[2, k, v, t] = i0, i1, i2
+                aniso[0, k, v, t], aniso[1, k, v, t], aniso[2, k, v, t] = a0, a1, a2
+    return iso, aniso
 
 
 @njit(cache=True, nogil=True)

@@ -19,6 +19,8 @@ smooth in the Gauss variables.
 """
 import numpy as np
 
+from .kernels import TABLE_STEP
+
 # An edge end is on the front when |1 − ρ²| is below this (the mesh puts front vertices on it to rounding).
 ON_FRONT = 1e-9
 
@@ -197,18 +199,13 @@ class DynamicRays:
         self.Wt, self.e, self.lines = rays.Wt, rays.e, lines
 
 
-def dynamic_integral(geo, coefficients):
-    """∫_e ΔF w L dA per pair (K, M, 3), ΔF = (dA δ + dB ê ê)/(4π r³), (dA, dB) = coefficients(r), with L
-    as in static_finite_part (geo.lines): the radial moments ∫_0^R (dA, dB) w r^(k−2) dr, k = 0, 1, 2, by
-    Gauss, on the rays' geometry geo (DynamicRays)."""
-    r = geo.R[..., None] * geo.u
-    dA, dB = coefficients(r)
-    dA, dB = dA * geo.base, dB * geo.base
-    iso, aniso = [np.sum(dA, axis=-1)], [np.sum(dB, axis=-1)]
-    for _ in range(2):
-        dA, dB = dA * r, dB * r
-        iso.append(np.sum(dA, axis=-1))
-        aniso.append(np.sum(dB, axis=-1))
+def dynamic_integral(geo, table):
+    """∫_e ΔF w L dA per pair (K, M, 3), ΔF = (dA δ + dB ê ê)/(4π r³), (dA, dB) from `table`
+    (kernels.CoefficientTable), with L as in static_finite_part (geo.lines): the radial moments
+    ∫_0^R (dA, dB) w r^(k−2) dr, k = 0, 1, 2, by Gauss (compiled.dynamic_radial_moments), on the rays'
+    geometry geo (DynamicRays)."""
+    from . import compiled              # numba: see _tensor_sum
+    iso, aniso = compiled.dynamic_radial_moments(geo.R, geo.u, geo.base, table.k2, TABLE_STEP, table.table)
     return _tensor_sum(geo, geo.lines, iso, aniso)
 
 
