@@ -2,6 +2,7 @@
 and what is allowed; defaults filled in and `auto` resolved (the family's mesh, SIF rows).
 """
 import difflib
+import functools
 import math
 
 from ..bem import mesh as meshmod
@@ -21,10 +22,22 @@ def wavelength_n_front(case, top=None):
     for n in WAVELENGTH_N_FRONTS[mesh["element"]]:
         if n < lowest:
             continue
-        m = meshmod.build({**case, "mesh": {**mesh, "n_front": n}})
-        if m.points_per_wavelength(k2a) >= WAVELENGTH_PPW and (top is None or m.points_per_wavelength(top[0] * k2a) >= top[1]):
+        h = _quarter_h(aspect, n, mesh["band_rings"], mesh["front_ratio"], mesh["front_grading"])
+        if _ppw(h, k2a) >= WAVELENGTH_PPW and (top is None or _ppw(h, top[0] * k2a) >= top[1]):
             return n
     return FAMILY_AUTO[mesh["element"]]["n_front"]
+
+
+@functools.lru_cache(maxsize=1024)
+def _quarter_h(aspect, n_front, band_rings, front_ratio, front_grading):
+    """bem.mesh.Mesh.h of the quadrant mesh (the whole crack's is the same): a sweep's validation asks it of
+    the same few meshes for each of its cases (jobs/seed_figs.yaml: 1195 mesh builds; `sweep list --count` 10.3 → 1.0 s)."""
+    return meshmod.build_quarter(aspect, n_front, band_rings, front_ratio, front_grading).h
+
+
+def _ppw(h, k2a):
+    """Elements per shear wavelength 2π/(k2a·h) (bem.mesh.Mesh.points_per_wavelength; ∞ when static)."""
+    return 2 * math.pi / (k2a * h) if k2a > 0 else math.inf
 
 
 def _highest_assembled(case, as_contact):
