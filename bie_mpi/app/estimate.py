@@ -2,12 +2,14 @@
 
 For R = max over the period |K|/K_st at β = 0 (K_II) and β = 90° (K_III), with the error of a knob
 at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for a rate p, x' = x refined):
-  harmonics: the loop again with K/2 odd harmonics on the same assembled rows (solvers.harmonics
-      reuse; only the LU is redone, the shifts γλ_k depend on the time step 2π/(4K)):
-          e_K = |R(K) − R(K/2)| / (2^HARMONIC_RATE − 1).
-      The backward difference alone falls about 4× per doubling of K (docs/performance.md, "Slip
-      rate"), but where the added harmonics fall on the closure the steps are not monotone (§7):
-      HARMONIC_RATE = 1.
+  harmonics: the loop again with 2K odd harmonics, the run's K on their assembled rows (solvers.harmonics
+      reuse; only the LU is redone, the shifts γλ_k depend on the time step 2π/(8K)), the new ones assembled
+      where the mesh resolves them:
+          e_K = HARMONIC_FACTOR · |R(2K) − R(K)|.
+      The steps in K follow no power law (observed rates −3 … 7 over 40 points, benchmarks/harmonic_rate.py),
+      so no rate is assumed: HARMONIC_FACTOR bounds the measured |R(K) − R(4K)| / |R(K) − R(2K)| ≤ 3.6
+      (K = 16, both shapes, kτ 0.02 and 0.3, k2a 0.5–5, benchmarks/results/harmonic_rate.json). The backward
+      step |R(K) − R(K/2)| (used before) covered |R(K) − R(4K)| at only 30 of those 40 points, short by up to 9×.
   mesh and closure: the same loop on a mesh with n_front × MESH_FACTOR (rounded up to a multiple of 4;
       its own harmonics assembled by the same min_ppw, so more of them) and contact.closure_from about
       doubled (config.refined_case: 13 → 25, the edge closure by order starting higher):
@@ -18,8 +20,8 @@ at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for 
       h³ without contact, but with friction their steps are dominated by the closure (§7): 1.
 The estimate is e_K + e_h; the two refined results are written too, and whether both refined loops
 converged (error_loops_converged: an estimate from a stopped loop is no estimate). Checked against
-runs refined in every knob: benchmarks/error_check.py. Cost: one more loop per friction value and one
-more set of harmonics on the finer mesh (≈ 2–4× the run).
+runs refined in every knob: benchmarks/error_check.py. Cost: one more loop per friction value on twice the harmonics (those the
+mesh resolves assembled), and one more set of harmonics on the finer mesh (≈ 2–4× the run).
 """
 import numpy as np
 
@@ -28,7 +30,7 @@ from ..solvers import friction
 from ..solvers.friction import odd_orders
 from ..solvers.harmonics import HarmonicSet
 
-HARMONIC_RATE = 1.0
+HARMONIC_FACTOR = 4.0
 MESH_FACTOR = config.REFINE_FACTOR
 MESH_RATE = {"constant": 0.7, "sqrt_constant": 1.0, "sqrt_quadratic": 1.0}
 NAMES = ("KII_max_over_static_beta0", "KIII_max_over_static_beta90")
@@ -59,20 +61,21 @@ def mesh_divisor(element):
 def estimate(st, grid, hset, strengths, results, comm, log=None):
     """Error attributes {name: value} per friction strength (rank 0; [] elsewhere), from R of the run
     (results[i] on rank 0, for strengths[i]) and the refined knobs. hset, the run's harmonics, is
-    destroyed here once the K/2 set has taken its rows, before the finer mesh is assembled."""
+    destroyed here once the 2K set has taken its rows, before the finer mesh is assembled."""
     from .setting import Setting            # the Setting of the refined mesh (app layer)
     c = st.case["contact"]
-    half = max(1, c["harmonics"] // 2)
-    grid_h = friction.TimeGrid(odd_orders(half))
-    hset_h = HarmonicSet(comm, st.operator, st.n, grid_h.orders, c["step"] * grid_h.rate, st.closed_orders(grid_h.orders),
+    double = 2 * c["harmonics"]
+    grid_d = friction.TimeGrid(odd_orders(double))
+    hset_d = HarmonicSet(comm, st.operator, st.n, grid_d.orders, c["step"] * grid_d.rate, st.closed_orders(grid_d.orders),
                          reuse=hset)
     assembled = len(hset.resolved)
     hset.destroy()
-    r_half = _loops(st, grid_h, hset_h, strengths, comm)
-    hset_h.destroy()
+    st.release_static()
+    r_double = _loops(st, grid_d, hset_d, strengths, comm)
+    hset_d.destroy()
     fine = Setting(config.refined_case(st.case))
     if log:
-        log(f"error estimate: {half} harmonics on the same rows done; mesh n_front {fine.case['mesh']['n_front']} "
+        log(f"error estimate: {double} harmonics on the same rows done; mesh n_front {fine.case['mesh']['n_front']} "
             f"({fine.n} points)")
     grid_f, hset_f = fine.contact_set(comm)
     r_fine = _loops(fine, grid_f, hset_f, strengths, comm)
@@ -81,16 +84,16 @@ def estimate(st, grid, hset, strengths, results, comm, log=None):
     if comm.rank != 0:
         return []
     out = []
-    for r, (rh, ok_h), (rf, ok_f) in zip(results, r_half, r_fine):
-        e_k = np.abs(r - rh) / (2.0 ** HARMONIC_RATE - 1.0)
+    for r, (rd, ok_d), (rf, ok_f) in zip(results, r_double, r_fine):
+        e_k = HARMONIC_FACTOR * np.abs(rd - r)
         e_h = np.abs(rf - r) / mesh_divisor(st.case["mesh"]["element"])
         rate = MESH_RATE[st.case["mesh"]["element"]]
-        attrs = {"error_method": f"refine: {half} harmonics on the same rows (rate {HARMONIC_RATE:g}); "
+        attrs = {"error_method": f"refine: {HARMONIC_FACTOR:g} x the step to {double} harmonics (the run's on the same rows); "
                                  f"n_front {fine.case['mesh']['n_front']} with its own closure threshold (rate {rate:g})",
-                 "error_assembled_harmonics": np.array(assembled), "error_loops_converged": ok_h and ok_f}
+                 "error_assembled_harmonics": np.array(assembled), "error_loops_converged": ok_d and ok_f}
         for i, name in enumerate(NAMES):
             attrs.update({f"{name}_error": float(e_k[i] + e_h[i]), f"{name}_error_harmonics": float(e_k[i]),
                           f"{name}_error_mesh_closure": float(e_h[i]), f"{name}_refined_mesh": float(rf[i]),
-                          f"{name}_half_harmonics": float(rh[i])})
+                          f"{name}_double_harmonics": float(rd[i])})
         out.append(attrs)
     return out

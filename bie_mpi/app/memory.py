@@ -83,14 +83,17 @@ def estimate(case, mesh, ranks, complex_build=True, free_system=False):
     """Peak bytes per rank (the worst rank) and what it is made of, as a dict. free_system: H_1 is
     also factorised unshifted (a sweep task's no-contact curve beside its friction runs), c more
     units on the first harmonic's group when the contact shift is non-zero. With
-    contact.error_estimate: refine the larger of this mesh's and the refined mesh's (app.estimate
-    frees the run's harmonics before it assembles the refined ones)."""
+    contact.error_estimate: refine the largest of this mesh's, the 2K harmonics' on it while the run's are
+    still held (app.estimate builds them from the run's rows, then frees the run's) and the refined mesh's."""
     out = _estimate(case, mesh, ranks, complex_build, free_system)
     if case["contact"] is not None and case["contact"].get("error_estimate") == "refine":
         from ..bem import mesh as meshmod
+        doubled = {**case, "contact": {**case["contact"], "harmonics": 2 * case["contact"]["harmonics"]}}
+        both = _estimate(doubled, mesh, ranks, complex_build, free_system)
+        both = {**both, "per_rank": both["per_rank"] + out["matrices"]}
         fine = config.refined_case(case)
         other = _estimate(fine, meshmod.build(fine), ranks, complex_build, free_system)
-        out = max(out, other, key=lambda e: e["per_rank"])
+        out = max(out, both, other, key=lambda e: e["per_rank"])
     return out
 
 
@@ -128,7 +131,7 @@ def _estimate(case, mesh, ranks, complex_build, free_system):
     if contact:
         c_ = case["contact"]
         loop = CONTACT_BASE + (LOOP_ARRAYS + 2 * c_["anderson"]) * 8.0 * 4 * c_["harmonics"] * unknowns
-    return {"per_rank": base + loop + worst, "unknowns": unknowns, "harmonics": k_res,
+    return {"per_rank": base + loop + worst, "matrices": worst, "unknowns": unknowns, "harmonics": k_res,
             "harmonics_per_group": worst_kg, "ranks_per_group": worst_p, "groups": groups}
 
 

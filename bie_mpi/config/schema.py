@@ -140,7 +140,7 @@ CONTACT = {
     "anderson": (5, int, lambda v: 0 <= v <= 50, "Anderson mixing memory (0 = plain iteration), 0..50"),
     "report_every": (50, int, lambda v: v >= 1, "print the residual every n-th iteration (and the last), >= 1"),
     "error_estimate": ("none", str, lambda v: v in ("none", "refine"),
-                       "none, or refine (the error of max|K|/K_st from K/2 harmonics and n_front x 4/3: app.estimate)"),
+                       "none, or refine (the error of max|K|/K_st from 2K harmonics and n_front x 4/3: app.estimate)"),
 }
 
 

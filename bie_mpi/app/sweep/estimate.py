@@ -60,15 +60,22 @@ RATES = {"start": START, "assembly_dynamic": A_DYNAMIC, "assembly_static": A_STA
 def task_seconds_of(case, frictions, ranks=RANKS, mesh=None):
     """Seconds of one task whose case at its first friction value is `case` (the cost model above);
     with contact.error_estimate: refine (app.estimate) plus the refined mesh's assembly and loops and
-    the loops of K/2 harmonics on the reused rows (taken as half the run's loops)."""
+    the loops on 2K harmonics with the assembly of the harmonics the run does not hold."""
     terms = cost_terms(case, frictions, ranks, mesh)
     seconds = sum(RATES[k] * v for k, v in terms.items())
     contact = [f for f in frictions if f is not None]
     if case["contact"] is not None and contact and case["contact"]["error_estimate"] == "refine":
         fine = cost_terms(config.refined_case(case), contact, ranks)
         seconds += sum(RATES[k] * v for k, v in fine.items() if k != "start")
-        seconds += 0.5 * (RATES["solve"] * terms["solve"] + RATES["element"] * terms["element"])
+        double = cost_terms(doubled_harmonics(case), contact, ranks, mesh)
+        seconds += RATES["solve"] * double["solve"] + RATES["element"] * double["element"]
+        seconds += sum(RATES[k] * max(0.0, double[k] - terms[k]) for k in ("assembly_dynamic", "assembly_static"))
     return seconds
+
+
+def doubled_harmonics(case):
+    """The case with 2K odd harmonics: the harmonics knob of app.estimate (its loops on the run's mesh)."""
+    return {**case, "contact": {**case["contact"], "harmonics": 2 * case["contact"]["harmonics"]}}
 
 
 def task_seconds(spec, base, params, ranks=RANKS):

@@ -19,7 +19,7 @@ from mpi_util import REPO_ROOT  # noqa: E402
 # The estimate is a sum of a few exactly representable unit multiples: its pieces are compared to
 # rounding of that sum (1e-12 relative), not to a measurement.
 MODEL_TOL = 1e-12
-KEYS = {"per_rank", "unknowns", "harmonics", "harmonics_per_group", "ranks_per_group", "groups"}
+KEYS = {"per_rank", "matrices", "unknowns", "harmonics", "harmonics_per_group", "ranks_per_group", "groups"}
 # A contact case whose resolved harmonics vary with k2a on a 23-element quarter (n_front 32, 2 rings):
 # elements per wavelength of k = 1, 3, 5 at k2a = 0.5: 57, 19, 11.4 (min_ppw 10: three resolved).
 SMALL_MESH = {"n_front": 32, "band_rings": 2}
@@ -201,16 +201,21 @@ def test_check_info_and_refusal_are_one_line():
     assert memory.check(case, mesh, 2, 2, allow=False, available=1.5 * need_one)[1] is not None
 
 
-def test_error_estimate_counts_the_refined_mesh():
-    """contact.error_estimate: refine assembles the harmonics of n_front × 4/3 after freeing the run's:
-    the estimate is that mesh's when it is the larger."""
+def test_error_estimate_counts_the_refined_mesh_and_the_doubled_harmonics():
+    """contact.error_estimate: refine builds 2K harmonics from the run's rows while the run's are held, then
+    assembles the harmonics of n_front × 4/3 after freeing both: the estimate is the larger peak."""
     from bie_mpi.config import refined_case
-    case = build_case(1.0, 1.0, 0.3, mesh={"n_front": 64}, contact={"error_estimate": "refine"})
-    plain = build_case(1.0, 1.0, 0.3, mesh={"n_front": 64})
-    fine = refined_case(plain)
-    got = memory.estimate(case, meshmod.build(case), ranks=2)["per_rank"]
-    assert got == memory.estimate(fine, meshmod.build(fine), ranks=2)["per_rank"]
-    assert got > memory.estimate(plain, meshmod.build(plain), ranks=2)["per_rank"]
+    for n_front in (64, 128):
+        case = build_case(1.0, 1.0, 0.3, mesh={"n_front": n_front}, contact={"error_estimate": "refine"})
+        plain = build_case(1.0, 1.0, 0.3, mesh={"n_front": n_front})
+        fine = refined_case(plain)
+        doubled = build_case(1.0, 1.0, 0.3, mesh={"n_front": n_front}, contact={"harmonics": 32})
+        m = meshmod.build(plain)
+        run = memory.estimate(plain, m, ranks=2)
+        both = memory.estimate(doubled, m, ranks=2)["per_rank"] + run["matrices"]
+        got = memory.estimate(case, meshmod.build(case), ranks=2)["per_rank"]
+        assert got == max(both, memory.estimate(fine, meshmod.build(fine), ranks=2)["per_rank"])
+        assert got > run["per_rank"]
 
 
 def test_memory_estimate_covers_a_seed_sweep_task():
