@@ -1,9 +1,11 @@
 """Is the estimated error of a friction result (contact.error_estimate: refine) an error bar? Each
-point against a run refined in every knob: n_front × (4/3)², twice the harmonics, contact.closure_from
-refined twice (13 → 49: config.refined_closure_from).
+point against a run refined in every knob: n_front × (4/3)², --harmonics-factor × the harmonics (2 by
+default, the estimate's own refined level; 4 makes the check independent of it in that knob too, where the
+memory allows), contact.closure_from refined twice (13 → 49: config.refined_closure_from).
 
     mpirun -n 2 .venv/bin/python benchmarks/error_check.py [--aspect 1,0.5] [--g 0.02,0.3] [--k2a 1,3,5] \
-        [--set mesh.element=constant --set mesh.n_front=176] [--json benchmarks/results/error_check.json]
+        [--set mesh.element=constant --set mesh.n_front=176] [--harmonics-factor 2] \
+        [--json benchmarks/results/error_check.json]
 
 The base is the seed sweep's setting (jobs/seed_figs.yaml: cases/penny.yaml with mesh.element and
 mesh.n_front as varied there, q_n = 1, τ = 1). Per point and result R = max|K|/K_st at β = 0 and 90°:
@@ -31,6 +33,7 @@ def main():
     p.add_argument("--g", type=harness.floats, default=harness.floats("0.02,0.3"), help="kτ (q_n = τ = 1)")
     p.add_argument("--k2a", type=harness.floats, default=harness.floats("1,3,5"))
     p.add_argument("--set", action="append", default=["mesh.element=constant", "mesh.n_front=176"])
+    p.add_argument("--harmonics-factor", type=int, default=2, choices=(2, 4), help="the reference's harmonics / the run's")
     p.add_argument("--json", default=os.path.join(ROOT, "benchmarks", "results", "error_check.json"))
     args = p.parse_args()
     comm = MPI.COMM_WORLD
@@ -49,7 +52,7 @@ def main():
                 t1 = time.perf_counter()
                 n_ref = config.refined_n_front(run.case["mesh"]["n_front"], estimate.MESH_FACTOR ** 2) if comm.rank == 0 else None
                 n_ref = comm.bcast(n_ref, root=0)
-                k_ref = 2 * (run.case["contact"]["harmonics"] if comm.rank == 0 else 0)
+                k_ref = args.harmonics_factor * (run.case["contact"]["harmonics"] if comm.rank == 0 else 0)
                 k_ref = comm.bcast(k_ref, root=0)
                 c_ref = config.refined_closure_from(run.case["contact"]["closure_from"], 2) if comm.rank == 0 else None
                 c_ref = comm.bcast(c_ref, root=0)
