@@ -1,5 +1,5 @@
 """How fast a friction result converges in the number of harmonics: R at K = 8, 16, 32, 64 odd harmonics on
-one mesh, and the observed rate p of the steps (what app.estimate's HARMONIC_RATE must not exceed).
+one mesh, the observed rates of the steps, and what app.estimate's HARMONIC_FACTOR must bound.
 
     mpirun -n 2 .venv/bin/python benchmarks/harmonic_rate.py --aspect 1,0.5 --k2a 0.5,1,2,3,5 \
         [--harmonics 8,16,32,64] [--json benchmarks/results/harmonic_rate.json]

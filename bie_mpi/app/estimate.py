@@ -64,7 +64,7 @@ def estimate(st, grid, hset, strengths, results, comm, log=None):
     destroyed here once the 2K set has taken its rows, before the finer mesh is assembled."""
     from .setting import Setting            # the Setting of the refined mesh (app layer)
     c = st.case["contact"]
-    double = 2 * c["harmonics"]
+    double = config.doubled_harmonics(st.case)["contact"]["harmonics"]
     grid_d = friction.TimeGrid(odd_orders(double))
     hset_d = HarmonicSet(comm, st.operator, st.n, grid_d.orders, c["step"] * grid_d.rate, st.closed_orders(grid_d.orders),
                          reuse=hset)

@@ -88,8 +88,7 @@ def estimate(case, mesh, ranks, complex_build=True, free_system=False):
     out = _estimate(case, mesh, ranks, complex_build, free_system)
     if case["contact"] is not None and case["contact"].get("error_estimate") == "refine":
         from ..bem import mesh as meshmod
-        doubled = {**case, "contact": {**case["contact"], "harmonics": 2 * case["contact"]["harmonics"]}}
-        both = _estimate(doubled, mesh, ranks, complex_build, free_system)
+        both = _estimate(config.doubled_harmonics(case), mesh, ranks, complex_build, free_system)
         both = {**both, "per_rank": both["per_rank"] + out["matrices"]}
         fine = config.refined_case(case)
         other = _estimate(fine, meshmod.build(fine), ranks, complex_build, free_system)

@@ -109,6 +109,12 @@ def refined_case(case):
     return out
 
 
+def doubled_harmonics(case):
+    """The contact case with 2K odd harmonics: the harmonics knob of contact.error_estimate: refine (app.estimate;
+    the memory and sweep-time models count it too)."""
+    return {**case, "contact": {**case["contact"], "harmonics": 2 * case["contact"]["harmonics"]}}
+
+
 def short_repr(value, limit=80):
     """repr(value) for a one-line message: at most `limit` characters (a huge int has no repr)."""
     try:

@@ -67,15 +67,10 @@ def task_seconds_of(case, frictions, ranks=RANKS, mesh=None):
     if case["contact"] is not None and contact and case["contact"]["error_estimate"] == "refine":
         fine = cost_terms(config.refined_case(case), contact, ranks)
         seconds += sum(RATES[k] * v for k, v in fine.items() if k != "start")
-        double = cost_terms(doubled_harmonics(case), contact, ranks, mesh)
+        double = cost_terms(config.doubled_harmonics(case), contact, ranks, mesh)
         seconds += RATES["solve"] * double["solve"] + RATES["element"] * double["element"]
         seconds += sum(RATES[k] * max(0.0, double[k] - terms[k]) for k in ("assembly_dynamic", "assembly_static"))
     return seconds
-
-
-def doubled_harmonics(case):
-    """The case with 2K odd harmonics: the harmonics knob of app.estimate (its loops on the run's mesh)."""
-    return {**case, "contact": {**case["contact"], "harmonics": 2 * case["contact"]["harmonics"]}}
 
 
 def task_seconds(spec, base, params, ranks=RANKS):

@@ -3,7 +3,7 @@ mesh's assembly and loops, and the loops on 2K harmonics with the assembly of th
 import pytest
 
 from bie_mpi.app.sweep import estimate as est
-from bie_mpi.config import build_case, refined_case
+from bie_mpi.config import build_case, doubled_harmonics, refined_case
 
 FRICTIONS = [None, 0.02, 0.3]
 
@@ -13,7 +13,7 @@ def test_refine_adds_the_refined_mesh_and_the_doubled_harmonics():
     refine = build_case(1.0, 1.0, 0.02, mesh={"element": "constant", "n_front": 64}, contact={"error_estimate": "refine"})
     terms = est.cost_terms(plain, FRICTIONS)
     fine = est.cost_terms(refined_case(plain), FRICTIONS[1:])
-    double = est.cost_terms(est.doubled_harmonics(plain), FRICTIONS[1:])
+    double = est.cost_terms(doubled_harmonics(plain), FRICTIONS[1:])
     extra = (sum(est.RATES[k] * v for k, v in fine.items() if k != "start")
              + est.RATES["solve"] * double["solve"] + est.RATES["element"] * double["element"]
              + sum(est.RATES[k] * max(0.0, double[k] - terms[k]) for k in ("assembly_dynamic", "assembly_static")))
