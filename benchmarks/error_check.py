@@ -67,7 +67,7 @@ def main():
                 for i, name in enumerate(estimate.NAMES):
                     r, e, r_ref = run.peak_ratios[i], a[f"{name}_error"], ref.peak_ratios[i]
                     row[name] = {"R": r, "error": e, "harmonics": a[f"{name}_error_harmonics"],
-                                 "mesh_closure": a[f"{name}_error_mesh_closure"], "R_ref": r_ref,
+                                 "mesh_closure": a[f"{name}_error_mesh_closure"], "loop": a[f"{name}_error_loop"], "R_ref": r_ref,
                                  "R_double_harmonics": a[f"{name}_double_harmonics"], "R_refined_mesh": a[f"{name}_refined_mesh"],
                                  "within": bool(abs(r_ref - r) <= e)}
                 print(f"b/a={b:g} g={g:g} k2a={k2a:g}: " + "; ".join(

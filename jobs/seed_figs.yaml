@@ -14,8 +14,9 @@ vary:
   crack.b: [1.0, 0.5]
   load.k2a: {start: 0.0, stop: 6.0, step: 0.1}
 friction: [null, 0.02, 0.3]
-# q_n [Pa]; with tau = 1 Pa (the base case) g = k_tau q_n / tau = k_tau. tol 1e-6 (the case default is
-# 1e-8): max|K|/K_st moved by <= 1.1e-7 relative (6 tasks, k2a 0.2-5, both shapes, piecewise constants;
-# docs/performance.md, "The seed sweep"), 4 orders below its error bars, for a third fewer iterations.
-contact: {normal_pressure: 1.0, tol: 1.0e-6}
+# q_n [Pa]; with tau = 1 Pa (the base case) g = k_tau q_n / tau = k_tau. tol 1e-5 (the case default is
+# 1e-8): over the 488 friction results of this sweep max|K|/K_st moved by <= 5.3e-5 relative against tol 1e-6
+# (docs/performance.md, "The seed sweep"), at most 0.8 % of the point's error bar at every k2a > 0, for
+# 8:48 -> 6:30 of wall time; the error estimate counts it (app.estimate, LOOP_FACTOR).
+contact: {normal_pressure: 1.0, tol: 1.0e-5}
 output: ../results/seed_figs

@@ -11,5 +11,5 @@ vary:
   crack.b: [1.0, 0.5]
   load.k2a: {start: 0.0, stop: 6.0, step: 0.1}
 friction: [null, 0.02, 0.3]
-contact: {normal_pressure: 1.0, tol: 1.0e-6, error_estimate: refine}
+contact: {normal_pressure: 1.0, tol: 1.0e-5, error_estimate: refine}
 output: ../results/seed_figs_errors

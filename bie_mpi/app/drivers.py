@@ -88,7 +88,8 @@ def contact(st, comm):
                       f"K_III/K_st(β=90°) ± {e['KIII_max_over_static_beta90_error']:.2e} (harmonics "
                       f"{e['KII_max_over_static_beta0_error_harmonics']:.1e}/{e['KIII_max_over_static_beta90_error_harmonics']:.1e}, "
                       f"mesh and closure {e['KII_max_over_static_beta0_error_mesh_closure']:.1e}/"
-                      f"{e['KIII_max_over_static_beta90_error_mesh_closure']:.1e})")
+                      f"{e['KIII_max_over_static_beta90_error_mesh_closure']:.1e}, loop "
+                      f"{e['KII_max_over_static_beta0_error_loop']:.1e}/{e['KIII_max_over_static_beta90_error_loop']:.1e})")
     else:
         hset.destroy()
     if comm.rank != 0:

@@ -18,7 +18,11 @@ at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for 
       a finer mesh assembles harmonics the coarse one closes. The rates are the slowest measured:
       piecewise constants converge like h^0.7–1 (README, "Refinement"); for the √-weighted families,
       h³ without contact, but with friction their steps are dominated by the closure (§7): 1.
-The estimate is e_K + e_h; the two refined results are written too, and whether both refined loops
+  projection loop: it stops at the residual contact.tol, not at the fixed point:
+          e_tol = LOOP_FACTOR · tol · |R|.
+      Measured over the 488 friction results of the seed sweep: tol 1e-5 against 1e-6 moved R by at most
+      5.3 · 1e-5 relative (1e-6 against 1e-8: 0.11 · 1e-6; docs/performance.md, "The seed sweep").
+The estimate is e_K + e_h + e_tol; the two refined results are written too, and whether both refined loops
 converged (error_loops_converged: an estimate from a stopped loop is no estimate). Checked against
 runs refined in every knob: benchmarks/error_check.py. Cost: one more loop per friction value on twice the harmonics (those the
 mesh resolves assembled), and one more set of harmonics on the finer mesh (≈ 2–4× the run).
@@ -31,6 +35,7 @@ from ..solvers.friction import odd_orders
 from ..solvers.harmonics import HarmonicSet
 
 HARMONIC_FACTOR = 4.0
+LOOP_FACTOR = 10.0
 MESH_FACTOR = config.REFINE_FACTOR
 MESH_RATE = {"constant": 0.7, "sqrt_constant": 1.0, "sqrt_quadratic": 1.0}
 NAMES = ("KII_max_over_static_beta0", "KIII_max_over_static_beta90")
@@ -87,13 +92,16 @@ def estimate(st, grid, hset, strengths, results, comm, log=None):
     for r, (rd, ok_d), (rf, ok_f) in zip(results, r_double, r_fine):
         e_k = HARMONIC_FACTOR * np.abs(rd - r)
         e_h = np.abs(rf - r) / mesh_divisor(st.case["mesh"]["element"])
+        e_tol = LOOP_FACTOR * c["tol"] * np.abs(r)
         rate = MESH_RATE[st.case["mesh"]["element"]]
         attrs = {"error_method": f"refine: {HARMONIC_FACTOR:g} x the step to {double} harmonics (the run's on the same rows); "
-                                 f"n_front {fine.case['mesh']['n_front']} with its own closure threshold (rate {rate:g})",
+                                 f"n_front {fine.case['mesh']['n_front']} with its own closure threshold (rate {rate:g}); "
+                                 f"{LOOP_FACTOR:g} x tol for the loop",
                  "error_assembled_harmonics": np.array(assembled), "error_loops_converged": ok_d and ok_f}
         for i, name in enumerate(NAMES):
-            attrs.update({f"{name}_error": float(e_k[i] + e_h[i]), f"{name}_error_harmonics": float(e_k[i]),
-                          f"{name}_error_mesh_closure": float(e_h[i]), f"{name}_refined_mesh": float(rf[i]),
+            attrs.update({f"{name}_error": float(e_k[i] + e_h[i] + e_tol[i]), f"{name}_error_harmonics": float(e_k[i]),
+                          f"{name}_error_mesh_closure": float(e_h[i]), f"{name}_error_loop": float(e_tol[i]),
+                          f"{name}_refined_mesh": float(rf[i]),
                           f"{name}_double_harmonics": float(rd[i])})
         out.append(attrs)
     return out

@@ -49,7 +49,9 @@ def test_errors_follow_the_formulas(runs):
         e_h = abs(r - a[f"{name}_refined_mesh"]) / (1 - (3 / 4) ** estimate.MESH_RATE["sqrt_quadratic"])
         assert np.isclose(a[f"{name}_error_harmonics"], e_k, rtol=1e-12, atol=0)
         assert np.isclose(a[f"{name}_error_mesh_closure"], e_h, rtol=1e-12, atol=0)
-        assert np.isclose(a[f"{name}_error"], e_k + e_h, rtol=1e-12, atol=0)
+        e_tol = estimate.LOOP_FACTOR * est.case["contact"]["tol"] * r
+        assert np.isclose(a[f"{name}_error_loop"], e_tol, rtol=1e-12, atol=0)
+        assert np.isclose(a[f"{name}_error"], e_k + e_h + e_tol, rtol=1e-12, atol=0)
         assert a[f"{name}_error"] > 0
 
 
