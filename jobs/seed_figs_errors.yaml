@@ -1,7 +1,7 @@
 # The seed's Figs 3-6 with an error bar on every friction point: jobs/seed_figs.yaml with
 # contact.error_estimate: refine (each result's error from refining the harmonics and the mesh;
 # README, "The error of a friction result"). Slower than jobs/seed_figs.yaml: every task also runs its
-# loops on half the harmonics and assembles its harmonics on a mesh with 4/3 the front elements.
+# loops on twice the harmonics and assembles its harmonics on a mesh with 4/3 the front elements.
 #   python -m bie_mpi.sweep list jobs/seed_figs_errors.yaml --dry-run
 #   python -m bie_mpi.sweep run jobs/seed_figs_errors.yaml --jobs 1 --ranks 2
 #   python -m bie_mpi.sweep merge jobs/seed_figs_errors.yaml results/seed_figs_errors.h5

@@ -124,6 +124,13 @@ SCHEMA = {
     "contact": (None, type(None), lambda v: True, "null or a mapping with keys friction, normal_pressure, ..."),
 }
 
+# contact.step auto: γ = STEP_AUTO[0] + STEP_AUTO[1]·k2a [μ/a per radian], the scale of the fundamental's operator
+# (its static part, plus the plane-wave impedance k2a/2). Measured on 17 tasks of the seed sweep (both shapes, k2a
+# 0.2-5.1, kτ 0.02 and 0.3 in lockstep: the larger count is paid): the best of γ = 0.5, 1, 1.5, 2, 3, 4 was 0.5 at
+# k2a 0.2-0.4, 1.5 at 1.4-1.5, 2 at 4.0-4.2 and 3 at 4.9-5.1; γ = 1 throughout needed up to 2.2× the iterations
+# (docs/performance.md, "The seed sweep").
+STEP_AUTO = (0.5, 0.5)
+
 # The contact section when the faces are pressed together and interact by Coulomb friction.
 CONTACT = {
     "friction": (REQUIRED, float, lambda v: 0 <= v <= 100, "the friction coefficient k_tau in [0, 100]"),
@@ -131,7 +138,8 @@ CONTACT = {
     "harmonics": (16, int, lambda v: 1 <= v <= 64, "odd harmonics retained (k = 1, 3, ..., 2n-1), 1..64"),
     "tol": (1e-8, float, lambda v: 1e-14 <= v <= 1e-2, "constraint residual max|y - q|/g to stop at, 1e-14..1e-2"),
     "max_iter": (3000, int, lambda v: 1 <= v <= 10 ** 6, "projection iterations at most, 1..1e6"),
-    "step": (1.0, float, lambda v: 1e-4 <= v <= 1e4, "Douglas-Rachford step gamma [mu/a per radian], 1e-4..1e4"),
+    "step": (AUTO, float, lambda v: 1e-4 <= v <= 1e4,
+             "auto (STEP_AUTO) or the Douglas-Rachford step gamma [mu/a per radian], 1e-4..1e4"),
     "min_ppw": (AUTO, float, lambda v: 0 <= v <= 100,
                 "auto or elements per wavelength below which a harmonic takes the impedance closure, 0..100"),
     "closure_from": (AUTO, int, lambda v: 0 <= v <= 127,

@@ -6,8 +6,8 @@ import functools
 import math
 
 from ..bem import mesh as meshmod
-from .schema import (AUTO, CONTACT, EDGE_KS, FAMILY_AUTO, REQUIRED, RETIRED, SCHEMA, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW,
-                     CaseError)
+from .schema import (AUTO, CONTACT, EDGE_KS, FAMILY_AUTO, REQUIRED, RETIRED, SCHEMA, STEP_AUTO, WAVELENGTH_N_FRONTS,
+                     WAVELENGTH_PPW, CaseError)
 
 
 def wavelength_n_front(case, top=None):
@@ -58,7 +58,8 @@ def _highest_assembled(case, as_contact):
 
 
 def _resolve_auto(case, as_contact):
-    """Replace `auto`: the mesh and min_ppw of the element family (schema.FAMILY_AUTO); the default family's
+    """Replace `auto`: the mesh and min_ppw of the element family (schema.FAMILY_AUTO), contact.step by k2a
+    (schema.STEP_AUTO); the default family's
     n_front by the wavelength (wavelength_n_front: with contact, or as_contact, the mesh on which every
     harmonic below the edge closure by order is assembled if one of WAVELENGTH_N_FRONTS is, else 72);
     for piecewise constants the tip fit on min(4, band_rings) rows (the most accurate one-mesh fit in
@@ -76,6 +77,8 @@ def _resolve_auto(case, as_contact):
         for key in ("min_ppw", "closure_from"):
             if case["contact"][key] == AUTO:
                 case["contact"][key] = family[key]
+        if case["contact"]["step"] == AUTO:
+            case["contact"]["step"] = STEP_AUTO[0] + STEP_AUTO[1] * case["load"]["k2a"]
     if mesh["element"] != "constant":
         # the √-weighted families read the SIFs from φ at the front (results.sif.FrontValues): no fit over rows
         solver["sif_rows"] = 0 if solver["sif_rows"] == AUTO else solver["sif_rows"]

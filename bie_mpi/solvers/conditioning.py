@@ -33,7 +33,7 @@ def cond1_rows(block, rows, shift, solve, comm, probes=3, seed=0):
     """Lower-bound estimate of cond1(S), S = H + shift·I, distributed by rows, after S is factorised.
 
     block: this rank's rows of H (m, n), global row indices `rows` (m,) (DenseSystem.block and .rows;
-    every row on exactly one rank); solve(rhs) → S⁻¹ rhs for a full vector on every rank
+    every row on exactly one rank); solve(B) → S⁻¹ B for full right-hand sides B (m, n) on every rank
     (DenseSystem.solve, collective).
     ‖S‖₁ exactly (column sums, allreduce); ‖S⁻¹‖₁ ≥ max over probes of ‖S⁻¹b‖₁/‖b‖₁ (LINPACK-style
     probes: random ±1 vectors and the column of the largest column sum), so the result never
@@ -45,7 +45,8 @@ def cond1_rows(block, rows, shift, solve, comm, probes=3, seed=0):
     from mpi4py import MPI
     block = np.asarray(block)
     m, n = block.shape
-    colsum = np.abs(block).sum(axis=0)
+    v = np.ascontiguousarray(block).view(np.float64).reshape(m, n, 2) if np.iscomplexobj(block) else block[..., None]
+    colsum = np.sqrt(np.einsum("ijk,ijk->ij", v, v)).sum(axis=0)      # Σ_i |S_ij| (einsum: 0.6× np.abs)
     if shift:
         diag = block[np.arange(m), rows]
         colsum[rows] += np.abs(diag + shift) - np.abs(diag)
@@ -58,10 +59,10 @@ def cond1_rows(block, rows, shift, solve, comm, probes=3, seed=0):
     e = np.zeros(n)
     e[int(np.argmax(colsum))] = 1.0
     vectors.append(e)
-    for b in vectors:
-        x = solve(b.astype(complex))
-        if not np.all(np.isfinite(x)):
-            return np.inf
+    probes_x = solve(np.stack(vectors).astype(complex))       # together: one pass over the factor
+    if not np.all(np.isfinite(probes_x)):
+        return np.inf
+    for b, x in zip(vectors, probes_x):
         inv_norm = max(inv_norm, float(np.abs(x).sum() / np.abs(b).sum()))
     return s_norm * inv_norm
 

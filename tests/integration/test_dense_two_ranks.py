@@ -66,7 +66,7 @@ _TWO_RANKS = textwrap.dedent(
         assert np.allclose(x, np.linalg.solve(S, b), rtol=1e-10, atol=0)
         assert np.allclose(s.multiply(b), h @ b, rtol=1e-12, atol=0)
         est = conditioning.cond1_rows(s.block, s.rows, shift, s.solve, comm)
-        ref = conditioning.cond1_rows(h, np.arange(n), shift, lambda v: np.linalg.solve(S, v), MPI.COMM_SELF)
+        ref = conditioning.cond1_rows(h, np.arange(n), shift, lambda v: np.linalg.solve(S, v.T).T, MPI.COMM_SELF)
         assert abs(est / ref - 1) < 1e-9, (est, ref)
         s.destroy()
     for line in comm.gather(f"OK {comm.rank}") or []:

@@ -30,7 +30,7 @@ def test_cond1_rows_serial():
     h = rng.normal(size=(30, 30)) + 1j * rng.normal(size=(30, 30))
     shift = 0.5 + 2j
     s = h + shift * np.eye(30)
-    solve = lambda b: np.linalg.solve(s, b)  # noqa: E731
+    solve = lambda b: np.linalg.solve(s, b.T).T  # noqa: E731  (b: the probes, (m, n))
     est = conditioning.cond1_rows(h, np.arange(30), shift, solve, MPI.COMM_SELF)
     exact = np.linalg.cond(s, 1)
     assert exact / 10 <= est <= exact * (1 + 1e-12)
