@@ -31,8 +31,9 @@ PLAIN_BUDGET = 500
 FAR_FEWER = 4
 # (a) a failure is not a near miss: at the stop the plain residual is still this factor above tol.
 FAR_FROM_TOL = 100.0
-# (b) the shipped loop (step 1, Anderson 5, fixed for every setting) took 35–181 iterations on this
-# grid (and ≤ 408 at n_front 256, K = 16: README); 250 bounds it with room for rounding-order changes.
+# (b) the shipped loop (contact.step auto: γ = 0.5 + k2a/2, Anderson 5) took 39–182 iterations on this
+# grid (γ = 1 for every setting: 35–181; ≤ 408 at n_front 256, K = 16: README); 250 bounds it with room for
+# rounding-order changes.
 SHIPPED_BOUND = 250
 # (c) both loops stop at max|y − q|/g < 1e-8; the tractions then agree to that residual amplified by
 # the stick set's conditioning, the SIFs (area averages of Δu) closer: measured here ≤ 1.0e-7 of g and
@@ -100,7 +101,7 @@ def test_plain_projection_fails_where_shipped_converges(problems, shipped, gamma
 
 
 def test_shipped_iterations_bounded(shipped):
-    """One step (γ = 1) and Anderson(5) for every k2a and g: converged within SHIPPED_BOUND."""
+    """The shipped step (auto, by k2a) and Anderson(5) for every k2a and g: converged within SHIPPED_BOUND."""
     its = {key: s["iterations"] for key, s in shipped.items()}
     assert all(s["converged"] for s in shipped.values()), its
     assert max(its.values()) <= SHIPPED_BOUND, its
