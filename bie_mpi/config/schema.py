@@ -139,7 +139,7 @@ CONTACT = {
     "tol": (1e-8, float, lambda v: 1e-14 <= v <= 1e-2, "constraint residual max|y - q|/g to stop at, 1e-14..1e-2"),
     "max_iter": (3000, int, lambda v: 1 <= v <= 10 ** 6, "projection iterations at most, 1..1e6"),
     "step": (AUTO, float, lambda v: 1e-4 <= v <= 1e4,
-             "auto (STEP_AUTO) or the Douglas-Rachford step gamma [mu/a per radian], 1e-4..1e4"),
+             "auto (0.5 + k2a/2) or the Douglas-Rachford step gamma [mu/a per radian], 1e-4..1e4"),
     "min_ppw": (AUTO, float, lambda v: 0 <= v <= 100,
                 "auto or elements per wavelength below which a harmonic takes the impedance closure, 0..100"),
     "closure_from": (AUTO, int, lambda v: 0 <= v <= 127,

@@ -98,7 +98,8 @@ def project_disk(z, g):
 
 
 class Anderson:
-    """Anderson mixing (type II) of a fixed-point map z ↦ z + f(z), memory m (0 = plain iteration):
+    """Anderson mixing (type II) of a fixed-point map z ↦ z + f(z) of real iterates (the loop's time samples),
+    memory m (0 = plain iteration):
     z ← z + f − Σ_i c_i (Δz_i + Δf_i), c = argmin ‖f − Σ_i c_i Δf_i‖, from the normal equations
     G c = (Δf_i·f) with the Gram matrix G_ij = Δf_i·Δf_j kept from step to step (one new row per step:
     O(n m) work instead of an n × m least squares; G solved by the SVD least squares, so a nearly
