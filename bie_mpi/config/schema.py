@@ -130,12 +130,22 @@ SCHEMA = {
 # k2a 0.2-0.4, 1.5 at 1.4-1.5, 2 at 4.0-4.2 and 3 at 4.9-5.1; γ = 1 throughout needed up to 2.2× the iterations
 # (docs/performance.md, "The seed sweep").
 STEP_AUTO = (0.5, 0.5)
+# contact.harmonics auto: (K below k2a, k2a, K from it). The backward difference of the friction law errs by
+# ~ πk/(4K) relative in harmonic k, and the top of the spectrum is polluted; on the edge closure a harmonic's K
+# grows like √k, so from k2a ≈ 1 (closed harmonics) R moves by 0.1-1 % from K = 16 to 32. From K = 64 the step to
+# 128 is <= 0.11 % (both shapes, k2a 2-6, kτ 0.02 and 0.3: benchmarks/results/harmonic_rate_high.json) and the
+# finer mesh's step shrinks too (penny k2a 5: 0.54 -> 0.13 %). The extra harmonics are on the closure (the mesh
+# assembles the same ones), so they cost loop time only. Below k2a 0.8 every bar was within 0.5 % at K = 16.
+HARMONICS_AUTO = (16, 0.8, 64)
+# n_front auto assembles every harmonic of at most this many (the mesh does not grow with K beyond it).
+MESH_HARMONICS = 16
 
 # The contact section when the faces are pressed together and interact by Coulomb friction.
 CONTACT = {
     "friction": (REQUIRED, float, lambda v: 0 <= v <= 100, "the friction coefficient k_tau in [0, 100]"),
     "normal_pressure": (REQUIRED, float, _si, f"the constant pressure q_n pressing the faces in {SI_TEXT} [Pa]"),
-    "harmonics": (16, int, lambda v: 1 <= v <= 64, "odd harmonics retained (k = 1, 3, ..., 2n-1), 1..64"),
+    "harmonics": (AUTO, int, lambda v: 1 <= v <= 256,
+                  "auto (16 below k2a 0.8, else 64) or the odd harmonics retained (k = 1, 3, ..., 2n-1), 1..256"),
     "tol": (1e-8, float, lambda v: 1e-14 <= v <= 1e-2, "constraint residual max|y - q|/g to stop at, 1e-14..1e-2"),
     "max_iter": (3000, int, lambda v: 1 <= v <= 10 ** 6, "projection iterations at most, 1..1e6"),
     "step": (AUTO, float, lambda v: 1e-4 <= v <= 1e4,

@@ -6,8 +6,8 @@ import functools
 import math
 
 from ..bem import mesh as meshmod
-from .schema import (AUTO, CONTACT, EDGE_KS, FAMILY_AUTO, REQUIRED, RETIRED, SCHEMA, STEP_AUTO, WAVELENGTH_N_FRONTS,
-                     WAVELENGTH_PPW, CaseError)
+from .schema import (AUTO, CONTACT, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, MESH_HARMONICS, REQUIRED, RETIRED, SCHEMA,
+                     STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
 
 
 def wavelength_n_front(case, top=None):
@@ -50,11 +50,16 @@ def _highest_assembled(case, as_contact):
     for key, typ in (("harmonics", int), ("min_ppw", (int, float)), ("closure_from", int)):
         if not isinstance(got[key], typ) or isinstance(got[key], bool):
             got[key] = AUTO     # unset (or invalid: the friction runs' validation says so)
-    harmonics = CONTACT["harmonics"][0] if got["harmonics"] == AUTO else got["harmonics"]
+    harmonics = MESH_HARMONICS if got["harmonics"] == AUTO else min(got["harmonics"], MESH_HARMONICS)
     start = family["closure_from"] if got["closure_from"] == AUTO else got["closure_from"]
     k2a = case["load"]["k2a"]
     top = max([k for k in range(1, 2 * harmonics, 2) if not (start and k >= start and k * k2a >= EDGE_KS)], default=1)
     return top, family["min_ppw"] if got["min_ppw"] == AUTO else got["min_ppw"]
+
+
+def auto_harmonics(k2a):
+    """contact.harmonics auto: HARMONICS_AUTO[0] below k2a HARMONICS_AUTO[1], else HARMONICS_AUTO[2]."""
+    return HARMONICS_AUTO[0] if k2a < HARMONICS_AUTO[1] else HARMONICS_AUTO[2]
 
 
 def _resolve_auto(case, as_contact):
@@ -77,6 +82,8 @@ def _resolve_auto(case, as_contact):
         for key in ("min_ppw", "closure_from"):
             if case["contact"][key] == AUTO:
                 case["contact"][key] = family[key]
+        if case["contact"]["harmonics"] == AUTO:
+            case["contact"]["harmonics"] = auto_harmonics(case["load"]["k2a"])
         if case["contact"]["step"] == AUTO:
             case["contact"]["step"] = STEP_AUTO[0] + STEP_AUTO[1] * case["load"]["k2a"]
     if mesh["element"] != "constant":

@@ -8,7 +8,10 @@ only friction parameter the normalised SIFs depend on (q_n enters only through k
 Fourier convention (seed eqs. 4–7 with odd orders only): f(θ) = Re Σ_k f̂_k e^{ikθ}, k = 1, 3, …,
 2K−1, sampled at θ_j = 2πj/Nt with Nt = 4K; f̂_k = (2/Nt) Σ_j f(θ_j) e^{−ikθ_j}. With Nt = 4K the
 odd-harmonic signals and the samples correspond one to one (no aliasing, no locking of the
-sampled problem), and products of two signals average exactly over the samples.
+sampled problem), and products of two signals average exactly over the samples. Odd signals repeat
+with the opposite sign after half a period, f(θ + π) = −f(θ), and every step of the loop keeps that
+(the projection on the disk is odd, the rest is linear): the loop runs on the first half only
+(TimeGrid.loop_samples), half the work of rank 0.
 
 Friction law (seed eq. 3) at every element and sample, D = {|q| ≤ g}, in incremental form:
     q_j = P_D(q_j − γ v_j),   v_j = (Δu_j − Δu_{j−1}) / Δθ
@@ -30,6 +33,7 @@ restart when the residual grows. Residual: max over elements and samples of |y �
 (g floored at G_FLOOR τ).
 """
 import numpy as np
+import scipy.fft
 
 # Anderson restarts its history when the residual exceeds this factor times the best so far.
 ANDERSON_RESTART = 10.0
@@ -43,19 +47,55 @@ def odd_orders(count):
 
 
 class TimeGrid:
-    """Samples θ_j = 2πj/Nt, Nt = 4K, for the odd orders k = 1, 3, …, 2K − 1."""
+    """Samples θ_j = 2πj/Nt, Nt = 4K, for K orders below Nt/2 (the odd k = 1, 3, …, 2K − 1). The transforms
+    are real FFTs over the samples (the orders are bins of an Nt-point DFT; scipy's: 2.5x numpy's along the
+    first axis), O(Nt log Nt) per point instead of the O(Nt K) of a matrix of exponentials."""
 
     def __init__(self, orders):
         self.orders = np.asarray(orders)
         self.nt = 4 * len(self.orders)
+        if self.orders.min() < 1 or self.orders.max() >= self.nt // 2:
+            raise ValueError(f"TimeGrid: orders must lie in 1..{self.nt // 2 - 1} (below the Nyquist bin of {self.nt} samples)")
         dtheta = 2 * np.pi / self.nt
         self.theta = dtheta * np.arange(self.nt)
-        self.E = np.exp(1j * np.outer(self.theta, self.orders))
         self.rate = (1.0 - np.exp(-1j * self.orders * dtheta)) / dtheta  # λ_k: backward difference
+        # odd orders only: f(θ + π) = −f(θ), so the loop works on the first half of the period (loop_samples)
+        self.half = bool(np.array_equal(self.orders, odd_orders(len(self.orders))))
+        self.ns = self.nt // 2 if self.half else self.nt
+        self._shift = np.exp(-1j * self.theta[:self.ns])
 
     def to_samples(self, c):
-        """f(θ_j) = Re Σ_k ĉ_k e^{ikθ_j}: (K, ...) → (Nt, ...)."""
-        return np.tensordot(self.E, c, axes=1).real
+        """f(θ_j) = Re Σ_k ĉ_k e^{ikθ_j}: (K, ...) → (Nt, ...) (irfft of the bins ĉ_k Nt/2)."""
+        c = np.asarray(c)
+        bins = np.zeros((self.nt // 2 + 1,) + c.shape[1:], dtype=complex)
+        bins[self.orders] = c
+        return scipy.fft.irfft(bins, n=self.nt, axis=0, norm="forward") * 0.5
+
+    def to_harmonics(self, f):
+        """ĉ_k = (2/Nt) Σ_j f(θ_j) e^{−ikθ_j}: (Nt, ...) → (K, ...) (the rfft bins k)."""
+        return scipy.fft.rfft(f, axis=0, norm="forward")[self.orders] * 2.0
+
+    def loop_samples(self, c):
+        """The projection loop's samples (ns, ...): to_samples on θ_j, j < ns. With odd orders k = 2m + 1 only the
+        half period, f(θ_j) = Re e^{iθ_j} Σ_m ĉ_m e^{2πimj/(2K)} (a complex FFT of length 2K): the second half is
+        −f, and so are every step of the loop (the projection, the solves, Anderson's combinations)."""
+        if not self.half:
+            return self.to_samples(c)
+        c = np.asarray(c)
+        sums = scipy.fft.ifft(c, n=self.ns, axis=0, norm="forward")
+        return (sums * self._shift.conj().reshape((-1,) + (1,) * (c.ndim - 1))).real
+
+    def loop_harmonics(self, f):
+        """ĉ_k from the loop's samples (ns, ...): to_harmonics; on the half period
+        ĉ_{2m+1} = (4/Nt) Σ_{j<2K} f_j e^{−iθ_j} e^{−2πimj/(2K)} (the other half doubles the sum)."""
+        if not self.half:
+            return self.to_harmonics(f)
+        shifted = f * self._shift.reshape((-1,) + (1,) * (f.ndim - 1))
+        return 2.0 * scipy.fft.fft(shifted, axis=0, norm="forward")[:len(self.orders)]
+
+    def full(self, f):
+        """The whole period's samples (Nt, ...) from the loop's (ns, ...)."""
+        return np.concatenate([f, -f]) if self.half else f
 
     def peak(self, f, flat=1e-6):
         """max over the period of |f| for samples f (Nt, ...): the largest |f_j|, raised to the vertex
@@ -74,10 +114,6 @@ class TimeGrid:
         smooth = (mid - np.maximum(left, right) > flat * mid) & (mid - second > 0.5 * curv)
         vertex = mid + (left - right) ** 2 / (8 * np.where(smooth, curv, 1.0))
         return np.where(smooth, vertex, mid)
-
-    def to_harmonics(self, f):
-        """ĉ_k = (2/Nt) Σ_j f(θ_j) e^{−ikθ_j}: (Nt, ...) → (K, ...)."""
-        return (2.0 / self.nt) * np.tensordot(self.E.conj().T, f, axes=1)
 
 
 def load_hat(shape):
@@ -160,7 +196,7 @@ class _Loop:
 
     def __init__(self, grid, p_hat, g, opts):
         self.g, self.grid, self.p_hat = g, grid, p_hat
-        self.z = -grid.to_samples(p_hat)                    # start from full stick: q = −p*
+        self.z = -grid.loop_samples(p_hat)                  # start from full stick: q = −p*
         self.acc = Anderson(opts["anderson"])
         self.history, self.best, self.converged = [], np.inf, False
         # (Δû, q, y) of the last finite iterate; before any: no slip, full stick
@@ -169,12 +205,12 @@ class _Loop:
     def rhs(self):
         """q = P_D(z) and the right-hand sides (K, 2N) of y = J_γA(2q − z)."""
         self.q = project_disk(self.z, self.g)
-        return (self.grid.to_harmonics(2 * self.q - self.z) + self.p_hat).reshape(len(self.p_hat), -1)
+        return (self.grid.loop_harmonics(2 * self.q - self.z) + self.p_hat).reshape(len(self.p_hat), -1)
 
     def update(self, it, du_hat, h_du, opts, log):
         """One step from the solves' (Δû, H Δû) (K, 2N); True when this loop stops (converged or diverged)."""
         K, n_el = self.p_hat.shape[:2]
-        y = self.grid.to_samples(h_du.reshape(K, n_el, 2) - self.p_hat)
+        y = self.grid.loop_samples(h_du.reshape(K, n_el, 2) - self.p_hat)
         f = y - self.q
         res = float(np.max(magnitude(f)) / max(self.g, G_FLOOR))
         if not np.isfinite(res) or not np.all(np.isfinite(du_hat)):
@@ -195,7 +231,7 @@ class _Loop:
     def result(self):
         """The dict of `solve`; history [inf] when no iterate was finite."""
         du_hat, q, y = self.last
-        return {"du_hat": du_hat, "q": q, "y": y, "history": np.array(self.history or [np.inf]),
+        return {"du_hat": du_hat, "q": self.grid.full(q), "y": self.grid.full(y), "history": np.array(self.history or [np.inf]),
                 "converged": self.converged, "iterations": len(self.history)}
 
 

@@ -67,6 +67,40 @@ class ImpedanceSystem:
         pass
 
 
+def _pair_products(m, v):
+    """Per-point 2×2 blocks m (Kc, P, 2, 2) times v (Kc, ..., 2P), each harmonic its own blocks: four products
+    over whole arrays (np.einsum per harmonic was a third of an iteration at 64 harmonics)."""
+    w = v.reshape(v.shape[0], -1, m.shape[1], 2)
+    mm = m[:, None]
+    out = np.empty_like(w)
+    out[..., 0] = mm[..., 0, 0] * w[..., 0] + mm[..., 0, 1] * w[..., 1]
+    out[..., 1] = mm[..., 1, 0] * w[..., 0] + mm[..., 1, 1] * w[..., 1]
+    return out.reshape(v.shape)
+
+
+class ClosureStack:
+    """The closed harmonics' ImpedanceSystems {j: system} applied together (rank 0): rows B_j → (S_j⁻¹ B_j, Z_j S_j⁻¹ B_j)."""
+
+    def __init__(self, systems):
+        self.js = list(systems)
+        sys_ = [systems[j] for j in self.js]
+        self.blocks = bool(sys_) and np.ndim(sys_[0].z) == 3
+        if self.blocks:
+            self.inverse, self.z = np.stack([s.inverse for s in sys_]), np.stack([s.z for s in sys_])
+        else:
+            self.inverse = np.array([1.0 / (s.z + s.s) for s in sys_], dtype=complex)
+            self.z = np.array([s.z for s in sys_], dtype=complex)
+
+    def apply(self, rhs):
+        """(Y, Z Y) for the closed rows rhs (Kc, ..., 2N)."""
+        if self.blocks:
+            y = _pair_products(self.inverse, rhs)
+            return y, _pair_products(self.z, y)
+        scale = (slice(None),) + (None,) * (rhs.ndim - 1)
+        y = rhs * self.inverse[scale]
+        return y, y * self.z[scale]
+
+
 class HarmonicSet:
     """The systems S_k: assembled and factorised on this rank's group; `apply` runs them all (collective).
 
@@ -85,6 +119,7 @@ class HarmonicSet:
         closed = set(closed)
         self.resolved = [j for j in ops if self.orders[j] not in closed]
         self.closure = {j: ImpedanceSystem(ops[j].impedance(), complex(shifts[j])) for j in ops if j not in self.resolved}
+        self.closure_stack = ClosureStack(self.closure) if comm.rank == 0 else None
         groups = max(1, min(comm.size, len(self.resolved)))
         self.color = comm.rank % groups
         self.group = comm.Split(self.color, comm.rank)
@@ -132,13 +167,15 @@ class HarmonicSet:
     def apply(self, rhs):
         """For B (K, 2N) given on rank 0: (Y, H Y) with Y_k = S_k⁻¹ B_k, both (K, 2N), on rank 0.
 
-        Back-substitutions and products only: nothing is assembled or factorised here."""
-        rhs = self.comm.bcast(rhs, root=0)
+        Back-substitutions and products only: nothing is assembled or factorised here. Only the assembled
+        rows are broadcast (the closed ones stay on rank 0)."""
+        rows = self.comm.bcast(rhs[self.resolved] if self.comm.rank == 0 else None, root=0)
+        row = {j: n for n, j in enumerate(self.resolved)}
         part, error = {}, None
         for j, sys_ in self.systems.items():
             try:
                 with event("BIE_Solve"):
-                    part[j] = sys_.solve_checked(rhs[j])
+                    part[j] = sys_.solve_checked(rows[row[j]])
             except SolveError as exc:
                 error = f"harmonic k = {self.orders[j]}: {exc}"
                 break
@@ -146,11 +183,11 @@ class HarmonicSet:
         parts = self.comm.gather(part if self.group.rank == 0 else {}, root=0)
         if self.comm.rank != 0:
             return None, None
-        for j, sys_ in self.closure.items():
-            y = sys_.solve(rhs[j])
-            parts.append({j: (y, sys_.multiply(y))})
         y = np.empty_like(rhs)
         hy = np.empty_like(rhs)
+        if self.closure:
+            js = self.closure_stack.js
+            y[js], hy[js] = self.closure_stack.apply(rhs[js])
         for p in parts:
             for j, (a, b) in p.items():
                 y[j], hy[j] = a, b

@@ -66,11 +66,11 @@ def test_memory_estimate_covers_a_contact_run():
 
 
 def test_memory_estimate_covers_the_default_family_contact_run():
-    """cases/penny_friction.yaml (sqrt_quadratic 72, 15 of 16 harmonics assembled, complex), `/usr/bin/time`
-    of the CLI run: 1.043 GB peak per rank on 1 rank, 0.684 GB on 2 (23 December 2026); covered,
-    overstated by at most 25 %."""
+    """cases/penny_friction.yaml (sqrt_quadratic 72, 15 of 64 harmonics assembled (harmonics auto at k2a 1),
+    complex), `/usr/bin/time` of the CLI run: 1.065 GB peak per rank on 1 rank, 0.706 GB on 2 (24 December
+    2026; with 16 harmonics 1.043 and 0.684 GB); covered, overstated by at most 25 %."""
     case = casemod.validate(yaml.safe_load((REPO_ROOT / "cases" / "penny_friction.yaml").read_text()))
-    for ranks, measured in ((1, 1.043e9), (2, 0.684e9)):
+    for ranks, measured in ((1, 1.065e9), (2, 0.706e9)):
         est = memory.estimate(case, meshmod.build(case), ranks=ranks)["per_rank"]
         assert measured <= est <= 1.25 * measured, (ranks, est)
 

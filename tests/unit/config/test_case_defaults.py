@@ -49,7 +49,7 @@ def test_the_two_mesh_key_is_refused_as_retired(value):
 
 
 @pytest.mark.parametrize("key,value", [("solver.sif_rows", "two"),
-                                       ("mesh.n_front", "Auto"), ("contact.harmonics", "auto")])
+                                       ("mesh.n_front", "Auto"), ("contact.max_iter", "auto")])
 def test_auto_only_where_allowed(key, value):
     raw = minimal()
     sec, k = key.split(".")
@@ -58,7 +58,7 @@ def test_auto_only_where_allowed(key, value):
     raw.setdefault(sec, {})[k] = value
     msg = err(raw)
     assert msg.startswith(f"{key} = {value!r}: must be int, ")
-    assert msg.split(": must be int, ")[1].startswith("auto") == (key != "contact.harmonics")
+    assert msg.split(": must be int, ")[1].startswith("auto") == (key != "contact.max_iter")
 
 
 @pytest.mark.parametrize("element, want", [
@@ -160,3 +160,24 @@ def test_b_above_a_is_refused_before_the_wavelength_rule_builds_a_mesh():
     raw = minimal()
     raw["crack"], raw["mesh"] = {"a": 0.5, "b": 1.0}, {"element": "sqrt_quadratic"}
     assert err(raw) == "crack.b = 1.0: must be <= crack.a = 0.5 (a is the major semi-axis)"
+
+
+@pytest.mark.parametrize("b, k2a, want", [(1.0, 0.0, 16), (1.0, 0.7, 16), (1.0, 0.8, 64), (0.5, 3.0, 64), (1.0, 6.0, 64)])
+def test_contact_harmonics_auto_follows_k2a_and_keeps_the_mesh(b, k2a, want):
+    """contact.harmonics auto: 16 below k2a 0.8 (every bar within 0.5 % there), 64 from it (schema.HARMONICS_AUTO:
+    R within 0.11 % of 128 harmonics); the mesh n_front auto picks is that of 16 harmonics (schema.MESH_HARMONICS),
+    so the extra harmonics go on the closure; an explicit number is kept."""
+    raw = minimal()
+    raw["crack"]["b"], raw["load"]["k2a"], raw["mesh"] = b, k2a, {"element": "sqrt_quadratic"}
+    contact = {"friction": 0.3, "normal_pressure": 1.0}
+    case = validate({**copy.deepcopy(raw), "contact": contact})
+    assert case["contact"]["harmonics"] == want
+    sixteen = validate({**copy.deepcopy(raw), "contact": {**contact, "harmonics": 16}})
+    assert sixteen["contact"]["harmonics"] == 16 and sixteen["mesh"] == case["mesh"]
+    assert validate({**copy.deepcopy(raw), "contact": {**contact, "harmonics": "auto"}}) == case
+
+
+def test_contact_harmonics_range_is_named():
+    raw = minimal()
+    raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0, "harmonics": 257}
+    assert err(raw).startswith("contact.harmonics = 257: must be auto (16 below k2a 0.8, else 64) or the odd harmonics")

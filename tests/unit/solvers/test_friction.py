@@ -74,6 +74,31 @@ def test_round_trip_and_no_aliasing():
     assert np.max(np.abs(np.mean(f * g, axis=0) - exact)) < ROUND_TRIP
 
 
+@pytest.mark.parametrize("orders", [odd_orders(1), odd_orders(8), odd_orders(64), np.arange(1, 8)])
+def test_fft_transforms_are_the_sums_they_stand_for(orders):
+    """to_samples / to_harmonics (real FFTs) and the loop's half-period transforms equal the sums over
+    e^{±ikθ_j} they replace; the whole period is the half and its negative (odd orders), or the loop works
+    on every sample (even orders included)."""
+    grid = friction.TimeGrid(orders)
+    rng = np.random.default_rng(3)
+    c = rng.normal(size=(len(orders), 7, 2)) + 1j * rng.normal(size=(len(orders), 7, 2))
+    e = np.exp(1j * np.outer(grid.theta, grid.orders))
+    f = np.tensordot(e, c, axes=1).real
+    tol = ROUND_TRIP * np.max(np.abs(f))          # the sums over up to 256 terms round at ~1e-13 relative
+    assert np.max(np.abs(grid.to_samples(c) - f)) < tol
+    assert np.max(np.abs(grid.to_harmonics(f) - (2.0 / grid.nt) * np.tensordot(e.conj().T, f, axes=1))) < tol
+    assert grid.half == (len(orders) != 7) and grid.ns == (grid.nt // 2 if grid.half else grid.nt)
+    half = grid.loop_samples(c)
+    assert half.shape == (grid.ns, 7, 2)
+    assert np.max(np.abs(grid.full(half) - f)) < tol
+    assert np.max(np.abs(grid.loop_harmonics(half) - c)) < tol
+
+
+def test_time_grid_refuses_orders_at_or_above_nyquist():
+    with pytest.raises(ValueError, match="orders must lie in 1..3"):
+        friction.TimeGrid(np.array([1, 5]))
+
+
 def test_rate_is_backward_difference():
     grid = friction.TimeGrid(odd_orders(4))
     c = np.array([1.0, 0.3j, -0.2, 0.1])

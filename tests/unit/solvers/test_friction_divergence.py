@@ -77,7 +77,8 @@ def test_divergence_at_the_first_iteration_keeps_full_stick():
     assert hset.calls == 1 and state["converged"] is False
     assert state["iterations"] == 0
     assert finite(state) and not np.any(state["du_hat"])
-    np.testing.assert_array_equal(state["q"], -grid.to_samples(friction.load_hat((HARMONICS, N_EL, 2))))
+    # the loop's half-period transform and the whole period's agree to rounding
+    np.testing.assert_allclose(state["q"], -grid.to_samples(friction.load_hat((HARMONICS, N_EL, 2))), rtol=0, atol=1e-14)
     assert len(state["history"]) == 1 and np.isinf(state["history"][-1])
 
 

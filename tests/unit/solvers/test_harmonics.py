@@ -16,7 +16,7 @@ from bie_mpi.solvers import friction  # noqa: E402
 from bie_mpi.solvers.friction import odd_orders  # noqa: E402
 from bie_mpi.config.schema import EDGE_KS  # noqa: E402
 from bie_mpi.solvers.closure import closed_orders  # noqa: E402
-from bie_mpi.solvers.harmonics import HarmonicSet  # noqa: E402
+from bie_mpi.solvers.harmonics import ClosureStack, HarmonicSet, ImpedanceSystem  # noqa: E402
 
 COMM = MPI.COMM_SELF
 MESH = {"n_front": 32, "band_rings": 2}
@@ -140,3 +140,19 @@ def test_solve_free_needs_the_first_harmonic_resolved():
     st = _setting(K2A)
     with pytest.raises(ValueError, match="first harmonic is not resolved"):
         _set(st, min_ppw=1e6, free=True)
+
+
+@pytest.mark.parametrize("blocks", [False, True])
+def test_closure_stack_is_each_closed_harmonic_applied_alone(blocks):
+    """ClosureStack (all closed harmonics in four array products) against ImpedanceSystem.solve / multiply one
+    harmonic at a time, for the scalar plane-wave impedance and the per-point 2×2 edge blocks."""
+    rng = np.random.default_rng(5)
+    points, shifts = 6, [0.3 + 0.1j, 0.7 - 0.2j, 1.1 + 0.0j]
+    z = [rng.normal(size=(points, 2, 2)) + 1j * rng.normal(size=(points, 2, 2)) + 3 * np.eye(2) if blocks
+         else 0.5j * k for k in (7, 9, 11)]
+    systems = {j + 2: ImpedanceSystem(zj, s) for j, (zj, s) in enumerate(zip(z, shifts))}
+    rhs = rng.normal(size=(3, 4, 2 * points)) + 1j * rng.normal(size=(3, 4, 2 * points))
+    y, hy = ClosureStack(systems).apply(rhs)
+    for n, sys_ in enumerate(systems.values()):
+        want = sys_.solve(rhs[n])
+        assert np.max(np.abs(y[n] - want)) < 1e-13 and np.max(np.abs(hy[n] - sys_.multiply(want))) < 1e-13
