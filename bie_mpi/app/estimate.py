@@ -10,6 +10,8 @@ at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for 
       so no rate is assumed: HARMONIC_FACTOR bounds the measured |R(K) − R(4K)| / |R(K) − R(2K)| ≤ 3.6
       (K = 16, both shapes, kτ 0.02 and 0.3, k2a 0.5–5, benchmarks/results/harmonic_rate.json). The backward
       step |R(K) − R(K/2)| (used before) covered |R(K) − R(4K)| at only 30 of those 40 points, short by up to 9×.
+      At K = 64 (contact.harmonics auto from k2a 0.8) it covers 31 of 32 (k2a 1–5, harmonic_rate_64.json); the
+      miss is 0.010 % against a bar of 0.004 % where the step happened to be 0.001 %, below the loop's term.
   mesh and closure: the same loop on a mesh with n_front × MESH_FACTOR (rounded up to a multiple of 4;
       its own harmonics assembled by the same min_ppw, so more of them) and contact.closure_from about
       doubled (config.refined_case: 13 → 25, the edge closure by order starting higher):
