@@ -88,7 +88,8 @@ def friction_arguments(parser, g, n_front):
     parser.add_argument("--g", type=floats, default=floats(g), help="kτ q_n/τ values")
     parser.add_argument("--element", default="sqrt_quadratic", help="mesh.element (default: the shipped cases')")
     parser.add_argument("--n-front", type=_auto_or(int), default=n_front, help="auto: the family's")
-    parser.add_argument("--harmonics", type=int, default=config.default("contact", "harmonics"))
+    parser.add_argument("--harmonics", type=_auto_or(int), default=config.default("contact", "harmonics"),
+                        help="auto: 16 below k2a 0.8, else 64")
     parser.add_argument("--min-ppw", type=_auto_or(float), default=config.default("contact", "min_ppw"),
                         help="auto: the family's")
     parser.add_argument("--json")

@@ -19,12 +19,13 @@ import os
 import sys
 
 # first: imports bie_mpi before numpy (the BLAS threads)
-from speed_accuracy_data import (CONTACT_G, CONTACT_HARMONICS, ONE_MESH, ORDER, RICHARDSON, by_config, error, load,
+from speed_accuracy_data import (CONTACT_G, ONE_MESH, ORDER, RICHARDSON, by_config, error, load,
                                  one_mesh_table, references, richardson, richardson_table, series, sweep_n_front,
                                  two_mesh)
 
 import matplotlib  # noqa: E402
 from bie_mpi import config  # noqa: E402
+from bie_mpi.config.schema import FAMILY_AUTO  # noqa: E402
 from h5input import benchmark_chart_inputs  # noqa: E402
 
 matplotlib.use("Agg")
@@ -162,11 +163,11 @@ def chart_harmonics(runs, refs_h, out):
                 ax.annotate(f"K={r['config']['harmonics']}", (r["time_s"], x), fontsize=6, xytext=(2, 2),
                             textcoords="offset points")
                 rows.append(("harmonics", aspect, k2a, f"K={r['config']['harmonics']}", r["time_s"], x))
-                if r["config"]["harmonics"] == CONTACT_HARMONICS:
+                if r["config"]["harmonics"] == config.auto_harmonics(k2a):
                     ax.loglog([r["time_s"]], [x], "*", ms=14, mfc="gold", mec="k", zorder=5)
         ax.axhline(TARGET, color="grey", lw=0.8, ls="--")
-        ax.set_title(f"a/b = {1 / aspect:g}, contact g = {CONTACT_G:g}: odd harmonics K (star: default "
-                     f"{CONTACT_HARMONICS})", fontsize=9)
+        ax.set_title(f"a/b = {1 / aspect:g}, contact g = {CONTACT_G:g}: odd harmonics K (star: the default, "
+                     f"contact.harmonics auto)", fontsize=9)
         ax.set_xlabel("wall time (factorisations + projection loop) [s]")
         ax.set_ylabel("error of max|K|/K_st [%] vs K → ∞")
         ax.grid(True, which="both", lw=0.3)
@@ -202,7 +203,7 @@ def print_tables(runs, refs):
     """The error of one mesh (the default and the seed sweep's) and of the default two-mesh setting."""
     for n_front in (ONE_MESH["n_front"], sweep_n_front()):
         print(f"n_front {n_front} ({ONE_MESH['text']}, {config.default('solver', 'kernel')} kernel, front_grading "
-              f"{config.default('mesh', 'front_grading'):g}): error against the reference; spread = "
+              f"{FAMILY_AUTO['constant']['front_grading']:g}): error against the reference; spread = "
               "Richardson over the two finest meshes against the next pair")
         print("  a/b  k2a   K_II(0) [%]  K_III(90) [%]  of K_st [%]  spread [%]  time [s]")
         for row in one_mesh_table(runs, refs, n_front):

@@ -13,8 +13,6 @@ from bie_mpi import config  # noqa: E402
 
 # The sweep whose mesh (mesh.n_front) has its accuracy printed too: the seed's.
 SEED_SWEEP = os.path.join(ROOT, "jobs", "seed_figs.yaml")
-# Odd harmonics of the contact default — the star of the harmonics chart.
-CONTACT_HARMONICS = config.default("contact", "harmonics")
 # Contact strength of the harmonics knob (benchmarks/speed_accuracy.py CONTACT_G): Jenkins' limit 1 − g.
 CONTACT_G = 0.3
 # Order of the extrapolation: the tip estimator's leading error is O(h) (measured static rates
@@ -39,12 +37,17 @@ ONE_MESH = setting(256, 0, 4)
 
 
 def sweep_n_front(path=SEED_SWEEP):
-    """mesh.n_front of a sweep spec: its first value in `vary`, else the base case's, else the default."""
-    from bie_mpi.app.sweep.spec import load_spec, values
+    """mesh.n_front of a sweep spec: its first value in `vary`, else the base case's, else the default; where
+    that is auto, the largest its tasks resolve to (the seed sweep's: 72, from k2a 0.9 on the penny)."""
+    from bie_mpi.app.sweep.spec import FRICTION_KEY, load_spec, spec_case, tasks, values
     spec, base, _ = load_spec(path)
     if "mesh.n_front" in spec["vary"]:
         return int(values("mesh.n_front", spec["vary"]["mesh.n_front"])[0])
-    return int((base.get("mesh") or {}).get("n_front", config.default("mesh", "n_front")))
+    n_front = (base.get("mesh") or {}).get("n_front", config.default("mesh", "n_front"))
+    if n_front != config.AUTO:
+        return int(n_front)
+    first = next((f for f in spec[FRICTION_KEY] if f is not None), None)
+    return max(spec_case(spec, base, params, first)["mesh"]["n_front"] for _, params in tasks(spec))
 
 
 def richardson(h, v, p=ORDER, skip=0):
