@@ -47,21 +47,13 @@ class ImpedanceSystem:
         if np.ndim(impedance) == 3:
             self.inverse = np.linalg.inv(impedance + shift * np.eye(2))
 
-    def _blocks(self, m, v):
-        """Per-point 2×2 blocks m (P, 2, 2) times v (2P,) or (A, 2P)."""
-        lead = v.shape[:-1]
-        out = np.einsum("pij,...pj->...pi", m, v.reshape(lead + (-1, 2)))
-        return out.reshape(v.shape)
-
     def solve(self, rhs):
-        if np.ndim(self.z) == 3:
-            return self._blocks(self.inverse, rhs)
-        return rhs / (self.z + self.s)
+        """S_k⁻¹ rhs for rhs (2P,) or (A, 2P) (ClosureStack of this one harmonic)."""
+        return ClosureStack({0: self}).apply(np.asarray(rhs)[None])[0][0]
 
     def multiply(self, y):
-        if np.ndim(self.z) == 3:
-            return self._blocks(self.z, y)
-        return self.z * y
+        """Z y for y (2P,) or (A, 2P)."""
+        return _pair_products(self.z[None], np.asarray(y)[None])[0] if np.ndim(self.z) == 3 else self.z * y
 
     def destroy(self):
         pass
@@ -72,7 +64,7 @@ def _pair_products(m, v):
     over whole arrays (np.einsum per harmonic was a third of an iteration at 64 harmonics)."""
     w = v.reshape(v.shape[0], -1, m.shape[1], 2)
     mm = m[:, None]
-    out = np.empty_like(w)
+    out = np.empty(w.shape, dtype=np.result_type(m, v))
     out[..., 0] = mm[..., 0, 0] * w[..., 0] + mm[..., 0, 1] * w[..., 1]
     out[..., 1] = mm[..., 1, 0] * w[..., 0] + mm[..., 1, 1] * w[..., 1]
     return out.reshape(v.shape)

@@ -143,9 +143,9 @@ def test_solve_free_needs_the_first_harmonic_resolved():
 
 
 @pytest.mark.parametrize("blocks", [False, True])
-def test_closure_stack_is_each_closed_harmonic_applied_alone(blocks):
-    """ClosureStack (all closed harmonics in four array products) against ImpedanceSystem.solve / multiply one
-    harmonic at a time, for the scalar plane-wave impedance and the per-point 2×2 edge blocks."""
+def test_closure_stack_is_each_closed_harmonic_solved_alone(blocks):
+    """ClosureStack (all closed harmonics in four array products) against a 2×2 np.linalg.solve per point and
+    harmonic (the edge blocks) or a division (the scalar plane-wave impedance); ImpedanceSystem is one harmonic of it."""
     rng = np.random.default_rng(5)
     points, shifts = 6, [0.3 + 0.1j, 0.7 - 0.2j, 1.1 + 0.0j]
     z = [rng.normal(size=(points, 2, 2)) + 1j * rng.normal(size=(points, 2, 2)) + 3 * np.eye(2) if blocks
@@ -153,6 +153,14 @@ def test_closure_stack_is_each_closed_harmonic_applied_alone(blocks):
     systems = {j + 2: ImpedanceSystem(zj, s) for j, (zj, s) in enumerate(zip(z, shifts))}
     rhs = rng.normal(size=(3, 4, 2 * points)) + 1j * rng.normal(size=(3, 4, 2 * points))
     y, hy = ClosureStack(systems).apply(rhs)
-    for n, sys_ in enumerate(systems.values()):
-        want = sys_.solve(rhs[n])
-        assert np.max(np.abs(y[n] - want)) < 1e-13 and np.max(np.abs(hy[n] - sys_.multiply(want))) < 1e-13
+    for n, (zj, s) in enumerate(zip(z, shifts)):
+        b = rhs[n].reshape(4, points, 2)
+        if blocks:
+            want = np.linalg.solve((zj + s * np.eye(2))[None], b[..., None])[..., 0]
+            h_want = np.einsum("pij,apj->api", zj, want)
+        else:
+            want, h_want = b / (zj + s), zj * b / (zj + s)
+        assert np.max(np.abs(y[n] - want.reshape(4, -1))) < 1e-13
+        assert np.max(np.abs(hy[n] - h_want.reshape(4, -1))) < 1e-13
+        sys_ = systems[n + 2]
+        assert np.max(np.abs(sys_.solve(rhs[n]) - y[n])) < 1e-15 and np.max(np.abs(sys_.multiply(y[n]) - hy[n])) < 1e-13
