@@ -145,7 +145,8 @@ CONTACT = {
     "friction": (REQUIRED, float, lambda v: 0 <= v <= 100, "the friction coefficient k_tau in [0, 100]"),
     "normal_pressure": (REQUIRED, float, _si, f"the constant pressure q_n pressing the faces in {SI_TEXT} [Pa]"),
     "harmonics": (AUTO, int, lambda v: 1 <= v <= 256,
-                  "auto (16 below k2a 0.8, else 64) or the odd harmonics retained (k = 1, 3, ..., 2n-1), 1..256"),
+                  f"auto ({HARMONICS_AUTO[0]} below k2a {HARMONICS_AUTO[1]:g}, else {HARMONICS_AUTO[2]}) or the odd "
+                  "harmonics retained (k = 1, 3, ..., 2n-1), 1..256"),
     "tol": (1e-8, float, lambda v: 1e-14 <= v <= 1e-2, "constraint residual max|y - q|/g to stop at, 1e-14..1e-2"),
     "max_iter": (3000, int, lambda v: 1 <= v <= 10 ** 6, "projection iterations at most, 1..1e6"),
     "step": (AUTO, float, lambda v: 1e-4 <= v <= 1e4,

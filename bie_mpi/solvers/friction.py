@@ -82,16 +82,19 @@ class TimeGrid:
         if not self.half:
             return self.to_samples(c)
         c = np.asarray(c)
-        sums = scipy.fft.ifft(c, n=self.ns, axis=0, norm="forward")
-        return (sums * self._shift.conj().reshape((-1,) + (1,) * (c.ndim - 1))).real
+        return (scipy.fft.ifft(c, n=self.ns, axis=0, norm="forward") * self._along(self._shift.conj(), c.ndim)).real
 
     def loop_harmonics(self, f):
         """ĉ_k from the loop's samples (ns, ...): to_harmonics; on the half period
         ĉ_{2m+1} = (4/Nt) Σ_{j<2K} f_j e^{−iθ_j} e^{−2πimj/(2K)} (the other half doubles the sum)."""
         if not self.half:
             return self.to_harmonics(f)
-        shifted = f * self._shift.reshape((-1,) + (1,) * (f.ndim - 1))
-        return 2.0 * scipy.fft.fft(shifted, axis=0, norm="forward")[:len(self.orders)]
+        return 2.0 * scipy.fft.fft(f * self._along(self._shift, f.ndim), axis=0, norm="forward")[:len(self.orders)]
+
+    @staticmethod
+    def _along(v, ndim):
+        """The per-sample factors v (ns,) shaped to multiply an (ns, ...) array of ndim dimensions."""
+        return v.reshape((-1,) + (1,) * (ndim - 1))
 
     def full(self, f):
         """The whole period's samples (Nt, ...) from the loop's (ns, ...)."""

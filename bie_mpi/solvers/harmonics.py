@@ -112,6 +112,7 @@ class HarmonicSet:
         self.resolved = [j for j in ops if self.orders[j] not in closed]
         self.closure = {j: ImpedanceSystem(ops[j].impedance(), complex(shifts[j])) for j in ops if j not in self.resolved}
         self.closure_stack = ClosureStack(self.closure) if comm.rank == 0 else None
+        self._row = {j: n for n, j in enumerate(self.resolved)}     # harmonic j → its row among the broadcast ones
         groups = max(1, min(comm.size, len(self.resolved)))
         self.color = comm.rank % groups
         self.group = comm.Split(self.color, comm.rank)
@@ -162,7 +163,7 @@ class HarmonicSet:
         Back-substitutions and products only: nothing is assembled or factorised here. Only the assembled
         rows are broadcast (the closed ones stay on rank 0)."""
         rows = self.comm.bcast(rhs[self.resolved] if self.comm.rank == 0 else None, root=0)
-        row = {j: n for n, j in enumerate(self.resolved)}
+        row = self._row
         part, error = {}, None
         for j, sys_ in self.systems.items():
             try:
