@@ -5,7 +5,10 @@ memory allows), contact.closure_from refined twice (13 → 49: config.refined_cl
 
     mpirun -n 2 .venv/bin/python benchmarks/error_check.py [--aspect 1,0.5] [--g 0.02,0.3] [--k2a 1,3,5] \
         [--set mesh.element=constant --set mesh.n_front=176] [--harmonics-factor 2] \
-        [--json benchmarks/results/error_check.json]
+        [--json benchmarks/results/error_check.json] [--references benchmarks/results/error_check_64.json]
+
+--references takes R_ref from an earlier result file where its reference run had the same settings
+(n_front, harmonics, closure_from): a changed estimate is checked again without recomputing the references.
 
 The base is the seed sweep's setting (jobs/seed_figs.yaml: cases/penny.yaml with mesh.element and
 mesh.n_front as varied there, q_n = 1, τ = 1). Per point and result R = max|K|/K_st at β = 0 and 90°:
@@ -35,12 +38,14 @@ def main():
     p.add_argument("--set", action="append", default=["mesh.element=constant", "mesh.n_front=176"])
     p.add_argument("--harmonics-factor", type=int, default=2, choices=(2, 4), help="the reference's harmonics / the run's")
     p.add_argument("--json", default=os.path.join(ROOT, "benchmarks", "results", "error_check.json"))
+    p.add_argument("--references", help="an earlier result file whose reference runs to reuse")
     args = p.parse_args()
     comm = MPI.COMM_WORLD
     base = dict(kv.split("=", 1) for kv in args.set)
     base = {k: (int(v) if v.isdigit() else v) for k, v in base.items()}
     runs = harness.load_runs(args.json, comm)
     done = {(r["b"], r["g"], r["k2a"]) for r in runs}
+    earlier = {reference_key(r): r for r in harness.load_runs(args.references, comm)} if args.references else {}
     for b in args.aspect:
         for g in args.g:
             for k2a in args.k2a:
@@ -50,22 +55,17 @@ def main():
                 t0 = time.perf_counter()
                 run = bie_mpi.solve(BASE, overrides={**point, "contact.error_estimate": "refine"}, comm=comm)
                 t1 = time.perf_counter()
-                n_ref = config.refined_n_front(run.case["mesh"]["n_front"], estimate.MESH_FACTOR ** 2) if comm.rank == 0 else None
-                n_ref = comm.bcast(n_ref, root=0)
-                k_ref = args.harmonics_factor * (run.case["contact"]["harmonics"] if comm.rank == 0 else 0)
-                k_ref = comm.bcast(k_ref, root=0)
-                c_ref = config.refined_closure_from(run.case["contact"]["closure_from"], 2) if comm.rank == 0 else None
-                c_ref = comm.bcast(c_ref, root=0)
-                ref = bie_mpi.solve(BASE, overrides={**point, "mesh.n_front": n_ref, "contact.harmonics": k_ref,
-                                                     "contact.closure_from": c_ref}, comm=comm)
+                (ref_ratios, ref_converged, seconds_ref, reused), (n_ref, k_ref, c_ref) = reference(
+                    point, run, args, earlier, comm)
                 if comm.rank:
                     continue
                 a = run.groups["sif"][1]
                 row = {"b": b, "g": g, "k2a": k2a, "n_front": run.case["mesh"]["n_front"], "n_front_ref": n_ref,
-                       "harmonics_ref": k_ref, "closure_from_ref": c_ref, "seconds": t1 - t0, "seconds_ref": time.perf_counter() - t1,
-                       "converged": bool(run.convergence["converged"]), "converged_ref": bool(ref.convergence["converged"])}
+                       "harmonics_ref": k_ref, "closure_from_ref": c_ref, "seconds": t1 - t0, "seconds_ref": seconds_ref,
+                       "converged": bool(run.convergence["converged"]), "converged_ref": ref_converged,
+                       "reference_from": args.references if reused else None}
                 for i, name in enumerate(estimate.NAMES):
-                    r, e, r_ref = run.peak_ratios[i], a[f"{name}_error"], ref.peak_ratios[i]
+                    r, e, r_ref = run.peak_ratios[i], a[f"{name}_error"], ref_ratios[i]
                     row[name] = {"R": r, "error": e, "harmonics": a[f"{name}_error_harmonics"],
                                  "mesh_closure": a[f"{name}_error_mesh_closure"], "loop": a[f"{name}_error_loop"], "R_ref": r_ref,
                                  "R_double_harmonics": a[f"{name}_double_harmonics"], "R_refined_mesh": a[f"{name}_refined_mesh"],
@@ -77,6 +77,31 @@ def main():
                     + f"  ({row['seconds']:.0f} s + {row['seconds_ref']:.0f} s)", flush=True)
                 runs.append(row)
                 harness.save_runs(args.json, runs)
+
+
+def reference(point, run, args, earlier, comm):
+    """((R_ref, converged, seconds, reused), (n_front, harmonics, closure_from)) of the run refined in every knob
+    (R_ref etc. on rank 0): taken from `earlier` where it holds that reference, else computed."""
+    c = run.case["contact"] if comm.rank == 0 else None
+    settings = comm.bcast((config.refined_n_front(run.case["mesh"]["n_front"], estimate.MESH_FACTOR ** 2),
+                           args.harmonics_factor * c["harmonics"], config.refined_closure_from(c["closure_from"], 2))
+                          if comm.rank == 0 else None, root=0)
+    key = (point["crack.b"], point["contact"]["friction"], point["load.k2a"]) + settings
+    if key in earlier:
+        row = earlier[key]
+        return ([row[name]["R_ref"] for name in estimate.NAMES], row["converged_ref"], row["seconds_ref"], True), settings
+    t0 = time.perf_counter()
+    n_ref, k_ref, c_ref = settings
+    ref = bie_mpi.solve(BASE, overrides={**point, "mesh.n_front": n_ref, "contact.harmonics": k_ref, "contact.closure_from": c_ref},
+                        comm=comm)
+    if comm.rank:
+        return (None, None, None, False), settings
+    return (ref.peak_ratios, bool(ref.convergence["converged"]), time.perf_counter() - t0, False), settings
+
+
+def reference_key(row):
+    """What identifies a reference run: the point and the reference's n_front, harmonics and closure_from."""
+    return (row["b"], row["g"], row["k2a"], row["n_front_ref"], row["harmonics_ref"], row["closure_from_ref"])
 
 
 if __name__ == "__main__":

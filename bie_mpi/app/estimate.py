@@ -12,10 +12,14 @@ at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for 
       step |R(K) − R(K/2)| (used before) covered |R(K) − R(4K)| at only 30 of those 40 points, short by up to 9×.
       At K = 64 (contact.harmonics auto from k2a 0.8) it covers 31 of 32 (k2a 1–5, harmonic_rate_64.json); the
       miss is 0.010 % against a bar of 0.004 % where the step happened to be 0.001 %, below the loop's term.
-  mesh and closure: the same loop on a mesh with n_front × MESH_FACTOR (rounded up to a multiple of 4;
-      its own harmonics assembled by the same min_ppw, so more of them) and contact.closure_from about
-      doubled (config.refined_case: 13 → 25, the edge closure by order starting higher):
-          e_h = |R(n_front·4/3) − R(n_front)| / (1 − (3/4)^p),  p = MESH_RATE[mesh.element].
+  mesh and closure: the loop on 2K harmonics again, on a mesh with n_front × MESH_FACTOR (rounded up to a
+      multiple of 4; its own harmonics assembled by the same min_ppw, so more of them) and contact.closure_from
+      about doubled (config.refined_case: 13 → 25, the edge closure by order starting higher):
+          e_h = |R(n_front·4/3, 2K) − R(n_front, 2K)| / (1 − (3/4)^p),  p = MESH_RATE[mesh.element].
+      The step is taken at 2K, not K, so that e_K + e_h bound the run refined in both knobs at once
+      (|R(fine, 2K) − R| ≤ step_K + step_h): at K the two single steps can both vanish while the joint one
+      does not (penny, k2a 5, kτ 0.3 at K = 64: steps 0.0000 and −0.00005, together −0.0004;
+      benchmarks/results/error_check_64.json against error_check_cross.json).
       The two knobs are one here because the closure threshold is a number of elements per wavelength:
       a finer mesh assembles harmonics the coarse one closes. The rates are the slowest measured:
       piecewise constants converge like h^0.7–1 (README, "Refinement"); for the √-weighted families,
@@ -24,10 +28,10 @@ at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for 
           e_tol = LOOP_FACTOR · tol · |R|.
       Measured over the 488 friction results of the seed sweep: tol 1e-5 against 1e-6 moved R by at most
       5.3 · 1e-5 relative (1e-6 against 1e-8: 0.11 · 1e-6; docs/performance.md, "The seed sweep").
-The estimate is e_K + e_h + e_tol; the two refined results are written too, and whether both refined loops
+The estimate is e_K + e_h + e_tol; the two refined results (K doubled; then the mesh refined too) are written, and whether both refined loops
 converged (error_loops_converged: an estimate from a stopped loop is no estimate). Checked against
 runs refined in every knob: benchmarks/error_check.py. Cost: one more loop per friction value on twice the harmonics (those the
-mesh resolves assembled), and one more set of harmonics on the finer mesh (≈ 2–4× the run).
+mesh resolves assembled), and one more on the finer mesh with its harmonics assembled, also on 2K (≈ 2–4× the run).
 """
 import numpy as np
 
@@ -93,13 +97,14 @@ def estimate(st, grid, hset, strengths, results, comm, log=None):
     out = []
     for r, (rd, ok_d), (rf, ok_f) in zip(results, r_double, r_fine):
         e_k = HARMONIC_FACTOR * np.abs(rd - r)
-        e_h = np.abs(rf - r) / mesh_divisor(st.case["mesh"]["element"])
+        e_h = np.abs(rf - rd) / mesh_divisor(st.case["mesh"]["element"])
         e_tol = LOOP_FACTOR * c["tol"] * np.abs(r)
         rate = MESH_RATE[st.case["mesh"]["element"]]
         attrs = {"error_method": f"refine: {HARMONIC_FACTOR:g} x the step to {double} harmonics (the run's on the same rows); "
-                                 f"n_front {fine.case['mesh']['n_front']} with its own closure threshold (rate {rate:g}); "
+                                 f"then n_front {fine.case['mesh']['n_front']} with its own closure threshold (rate {rate:g}) at {double}; "
                                  f"{LOOP_FACTOR:g} x tol for the loop",
-                 "error_assembled_harmonics": np.array(assembled), "error_loops_converged": ok_d and ok_f}
+                 "error_assembled_harmonics": np.array(assembled), "error_loops_converged": ok_d and ok_f,
+                 "error_estimate_version": config.ESTIMATE_VERSION}
         for i, name in enumerate(NAMES):
             attrs.update({f"{name}_error": float(e_k[i] + e_h[i] + e_tol[i]), f"{name}_error_harmonics": float(e_k[i]),
                           f"{name}_error_mesh_closure": float(e_h[i]), f"{name}_error_loop": float(e_tol[i]),

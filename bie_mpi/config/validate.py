@@ -95,6 +95,10 @@ def _resolve_auto(case, as_contact):
 
 # contact.error_estimate: refine refines the mesh by this factor in n_front (app.estimate).
 REFINE_FACTOR = 4.0 / 3.0
+# The version of contact.error_estimate: refine that a task file's bars were made by (attribute
+# error_estimate_version; absent: 1). 1 stepped the mesh at the run's K harmonics, 2 at 2K (refined_case).
+# A sweep task whose bars an earlier version made is stale (app.sweep.status): same case, other bars.
+ESTIMATE_VERSION = 2
 
 
 def refined_n_front(n_front, factor=REFINE_FACTOR):
@@ -111,11 +115,13 @@ def refined_closure_from(closure_from, times=1):
 
 
 def refined_case(case):
-    """The resolved case with n_front × REFINE_FACTOR and, with contact, closure_from refined (refined_closure_from):
-    the mesh-and-closure knob of contact.error_estimate: refine."""
+    """The resolved case with n_front × REFINE_FACTOR and, with contact, closure_from refined (refined_closure_from)
+    on the doubled harmonics (doubled_harmonics): the mesh-and-closure knob of contact.error_estimate: refine,
+    stepped from the harmonics knob's refined level so that the two steps add up to the run refined in both."""
     out = {**case, "mesh": {**case["mesh"], "n_front": refined_n_front(case["mesh"]["n_front"])}}
     if case["contact"] is not None:
-        out["contact"] = {**case["contact"], "closure_from": refined_closure_from(case["contact"]["closure_from"])}
+        out["contact"] = {**doubled_harmonics(case)["contact"],
+                          "closure_from": refined_closure_from(case["contact"]["closure_from"])}
     return out
 
 

@@ -3,12 +3,14 @@
 A task file records, per friction value, the resolved case it was computed from (`<label>/sif`
 attribute `case`). States: `missing` (no file), `unreadable` (truncated, not HDF5, or without a
 group or record of the spec's friction values), `stale` (a recorded case differs from what the spec
-resolves now: the first differing dotted key is named), `done`. Only `done` counts as finished.
+resolves now: the first differing dotted key is named; or its error bars were made by an earlier version
+of contact.error_estimate: refine, config.ESTIMATE_VERSION), `done`. Only `done` counts as finished.
 """
 import os
 
 import yaml
 
+from ...config import ESTIMATE_VERSION
 from .spec import FRICTION_KEY, label, spec_case, task_path
 
 DONE, MISSING, STALE, UNREADABLE = "done", "missing", "stale", "unreadable"
@@ -48,15 +50,19 @@ def task_state(spec, base, folder, params):
         return MISSING, ""
     try:
         with h5py.File(path, "r") as f:
-            recorded = {name: f[f"{name}/sif"].attrs["case"] for name in map(label, spec[FRICTION_KEY])
-                        if f"{name}/sif" in f and "case" in f[f"{name}/sif"].attrs}
+            recorded = {name: (f[f"{name}/sif"].attrs["case"], f[f"{name}/sif"].attrs.get("error_estimate_version", 1))
+                        for name in map(label, spec[FRICTION_KEY]) if f"{name}/sif" in f and "case" in f[f"{name}/sif"].attrs}
     except (OSError, KeyError, ValueError) as exc:
         return UNREADABLE, f"{path}: cannot be read ({type(exc).__name__})"
     for friction in spec[FRICTION_KEY]:
-        text = recorded.get(label(friction))
-        if text is None:
+        if label(friction) not in recorded:
             return UNREADABLE, f"{path}: no record of {label(friction)}"
-        diff = first_difference(spec_case(spec, base, params, friction), recorded_case(text))
+        text, version = recorded[label(friction)]
+        want = spec_case(spec, base, params, friction)
+        diff = first_difference(want, recorded_case(text))
         if diff:
             return STALE, f"{path}: {label(friction)}: {diff}"
+        if want["contact"] is not None and want["contact"]["error_estimate"] == "refine" and version != ESTIMATE_VERSION:
+            return STALE, (f"{path}: {label(friction)}: error bars made by version {int(version)} of contact.error_estimate: "
+                           f"refine, the code's is {ESTIMATE_VERSION}")
     return DONE, ""

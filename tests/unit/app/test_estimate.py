@@ -1,6 +1,6 @@
 """bie_mpi.app.estimate: the error of a friction result from refining each knob is what it says it is.
 
-The estimate's two refined results (2K harmonics, the run's on the reused rows; n_front × 4/3) are compared with
+The estimate's two refined results (2K harmonics, the run's on the reused rows; then n_front × 4/3 on 2K) are compared with
 independent runs at those settings, and the written errors with the formulas of app.estimate."""
 import os
 
@@ -28,16 +28,17 @@ def _run(**extra):
 def runs():
     refined_n = config.refined_n_front(SMALL["mesh.n_front"])
     return (_run(**{"contact.error_estimate": "refine"}), _run(**{"contact.harmonics": 2 * SMALL["contact.harmonics"]}),
-            _run(**{"mesh.n_front": refined_n}))
+            _run(**{"mesh.n_front": refined_n, "contact.harmonics": 2 * SMALL["contact.harmonics"]}), _run())
 
 
 def test_refined_results_equal_independent_runs(runs):
-    est, double, fine = runs
+    est, double, fine, _ = runs
     a = est.groups["sif"][1]
     for i, name in enumerate(estimate.NAMES):
         assert abs(a[f"{name}_double_harmonics"] - double.peak_ratios[i]) < SAME_TOL
         assert abs(a[f"{name}_refined_mesh"] - fine.peak_ratios[i]) < SAME_TOL
     assert a["error_loops_converged"]
+    assert a["error_estimate_version"] == config.ESTIMATE_VERSION
 
 
 def test_errors_follow_the_formulas(runs):
@@ -46,7 +47,8 @@ def test_errors_follow_the_formulas(runs):
     for i, name in enumerate(estimate.NAMES):
         r = est.peak_ratios[i]
         e_k = estimate.HARMONIC_FACTOR * abs(a[f"{name}_double_harmonics"] - r)
-        e_h = abs(r - a[f"{name}_refined_mesh"]) / (1 - (3 / 4) ** estimate.MESH_RATE["sqrt_quadratic"])
+        e_h = (abs(a[f"{name}_double_harmonics"] - a[f"{name}_refined_mesh"])
+               / (1 - (3 / 4) ** estimate.MESH_RATE["sqrt_quadratic"]))
         assert np.isclose(a[f"{name}_error_harmonics"], e_k, rtol=1e-12, atol=0)
         assert np.isclose(a[f"{name}_error_mesh_closure"], e_h, rtol=1e-12, atol=0)
         e_tol = estimate.LOOP_FACTOR * est.case["contact"]["tol"] * r
@@ -56,7 +58,7 @@ def test_errors_follow_the_formulas(runs):
 
 
 def test_no_estimate_by_default(runs):
-    plain = runs[2]
+    plain = runs[3]
     assert not any(k.endswith("_error") for k in plain.groups["sif"][1])
 
 
