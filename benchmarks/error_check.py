@@ -7,6 +7,8 @@ memory allows), contact.closure_from refined twice (13 → 49: config.refined_cl
         [--set mesh.element=constant --set mesh.n_front=176] [--harmonics-factor 2] \
         [--json benchmarks/results/error_check.json] [--references benchmarks/results/error_check_64.json]
 
+--reference-closure-from K puts the reference's harmonics k >= K on the edge closure (where k·k2a >= 10): at k2a 1 a
+reference on n_front 128 would otherwise assemble every harmonic up to k ≈ 47, more than this machine's memory holds.
 --references takes R_ref from an earlier result file where its reference run had the same settings
 (n_front, harmonics, closure_from): a changed estimate is checked again without recomputing the references.
 
@@ -39,6 +41,9 @@ def main():
     p.add_argument("--harmonics-factor", type=int, default=2, choices=(2, 4), help="the reference's harmonics / the run's")
     p.add_argument("--json", default=os.path.join(ROOT, "benchmarks", "results", "error_check.json"))
     p.add_argument("--references", help="an earlier result file whose reference runs to reuse")
+    p.add_argument("--reference-closure-from", type=int, default=None,
+                   help="contact.closure_from of the reference (default: the run's refined twice); bounds its memory "
+                        "where the refined mesh would assemble more harmonics than fit (k2a 1 at 128 harmonics)")
     args = p.parse_args()
     comm = MPI.COMM_WORLD
     base = dict(kv.split("=", 1) for kv in args.set)
@@ -84,7 +89,9 @@ def reference(point, run, args, earlier, comm):
     (R_ref etc. on rank 0): taken from `earlier` where it holds that reference, else computed."""
     c = run.case["contact"] if comm.rank == 0 else None
     settings = comm.bcast((config.refined_n_front(run.case["mesh"]["n_front"], estimate.MESH_FACTOR ** 2),
-                           args.harmonics_factor * c["harmonics"], config.refined_closure_from(c["closure_from"], 2))
+                           args.harmonics_factor * c["harmonics"],
+                           config.refined_closure_from(c["closure_from"], 2) if args.reference_closure_from is None
+                           else args.reference_closure_from)
                           if comm.rank == 0 else None, root=0)
     key = (point["crack.b"], point["contact"]["friction"], point["load.k2a"]) + settings
     if key in earlier:
