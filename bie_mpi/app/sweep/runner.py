@@ -65,7 +65,7 @@ def _chunks(spec, base, todo, jobs):
 class Worker:
     """One `sweep task SPEC IDS` process group; a thread feeds its output lines to the runner's queue."""
 
-    def __init__(self, spec_path, spec, folder, chunk, ranks, force, events):
+    def __init__(self, spec_path, spec, folder, chunk, ranks, force, events, env=None):
         self.spec, self.folder, self.params = spec, folder, dict(chunk)
         self.left = [t for t, _ in chunk]                 # not yet ended
         self.current, self.log, self.pending, self.closing = None, None, [], None
@@ -75,7 +75,7 @@ class Worker:
         if force:
             cmd.append("--force")
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                     start_new_session=True, bufsize=1)
+                                     start_new_session=True, bufsize=1, env=env)
         threading.Thread(target=self._read, args=(events,), daemon=True).start()
 
     def _read(self, events):
@@ -214,7 +214,7 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
     try:
         while chunks or workers:
             while chunks and len(workers) < jobs:
-                workers.append(Worker(spec_path, spec, folder, chunks.pop(0), ranks, force, events))
+                workers.append(Worker(spec_path, spec, folder, chunks.pop(0), ranks, force, events, worker_env(jobs, ranks)))
             try:
                 handle_output(*events.get(timeout=0.2), workers, chunks, finished)
             except queue.Empty:
@@ -227,6 +227,17 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
               f"{not_started} not started", file=sys.stderr, flush=True)
         return exc.exit_status
     return 1 if failed else 0
+
+
+def worker_env(jobs, ranks, cores=None):
+    """A worker's environment: the cores shared out as BLAS/OpenMP threads per rank, max(1, cores // (jobs × ranks)),
+    where the user has not set them. A one-rank worker would otherwise start a BLAS thread per core, and
+    `--jobs 2 --ranks 1` run four threads on two cores (runtime.environment limits only ranks of a larger world)."""
+    cores = len(os.sched_getaffinity(0)) if cores is None else cores
+    env = dict(os.environ)
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
+        env.setdefault(var, str(max(1, cores // (jobs * ranks))))
+    return env
 
 
 def _clock(seconds):

@@ -49,3 +49,17 @@ def test_a_worker_dying_in_a_task_fails_it_and_gives_back_the_rest(tmp_path):
     calls, chunks = _feed(w, [f"{MARK} 3 start\n", f"{MARK} 3 end 0\n", f"{MARK} 4 start\n", "killed\n", None])
     assert calls == [(3, 0, ""), (4, 137, "killed\n")]
     assert chunks == [[(5, {})]]
+
+
+def test_workers_share_the_cores_as_blas_threads(monkeypatch):
+    """--jobs × --ranks processes get cores // (jobs × ranks) BLAS threads each (at least 1); a value the
+    user set is kept."""
+    from bie_mpi.app.sweep.runner import worker_env
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
+        monkeypatch.delenv(var, raising=False)
+    assert worker_env(2, 1, cores=2)["OPENBLAS_NUM_THREADS"] == "1"
+    assert worker_env(1, 1, cores=2)["OMP_NUM_THREADS"] == "2"
+    assert worker_env(1, 2, cores=8)["OPENBLAS_NUM_THREADS"] == "4"
+    assert worker_env(4, 4, cores=2)["OPENBLAS_NUM_THREADS"] == "1"
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "3")
+    assert worker_env(2, 1, cores=2)["OPENBLAS_NUM_THREADS"] == "3"
