@@ -1,4 +1,4 @@
-"""Choose the PETSc build and the BLAS threading *before* numpy/petsc4py load.
+"""Choose the PETSc build, the BLAS threading and glibc's malloc thresholds *before* numpy/petsc4py load.
 
 :func:`prepare` is called first thing by ``bie_mpi/__init__.py``, so
 ``import bie_mpi`` (and ``python -m bie_mpi``) sets things up before any
@@ -20,6 +20,12 @@ Rules
 * Under MPI with more than one rank (``OMPI_COMM_WORLD_SIZE`` or ``PMI_SIZE``
   > 1), ``OPENBLAS_NUM_THREADS`` and ``OMP_NUM_THREADS`` default to 1 so ranks
   do not oversubscribe the cores.  Values already set are kept.
+* On glibc, arrays below MMAP_THRESHOLD come from the heap and up to TRIM_THRESHOLD of
+  freed heap is kept (``mallopt``), unless ``MALLOC_MMAP_THRESHOLD_`` / ``MALLOC_TRIM_THRESHOLD_``
+  are set.  The projection loop's temporaries at 64 harmonics are 1–5 MB (128 samples × points × 2);
+  at glibc's defaults (128 kB, raised dynamically, trimmed at twice that) they are mapped and trimmed
+  again and again, and the kernel zero-fills every page on first touch: ``zf + ff − c @ dzf`` of
+  Anderson's step on 320 000 doubles took 4.5 ms against 0.7 ms (docs/performance.md, "The seed sweep").
 
 The scalar type cannot be switched once ``petsc4py.PETSc`` has been imported
 in a process; choose it through the environment of a new process.
@@ -27,6 +33,8 @@ in a process; choose it through the environment of a new process.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import glob
 import importlib.util
 import os
@@ -42,6 +50,11 @@ VALID_SCALARS = ("complex", "real")
 DEBIAN_PETSC_ROOT = "/usr/lib/petscdir"
 # Debian's default alternative (only present with libpetsc*-dev / petsc-dev).
 DEBIAN_DEFAULT_LINK = "/usr/lib/petsc"
+
+# glibc mallopt parameters and the values set (bytes): the matrices (≥ 25 MB) stay mapped and go back on free.
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
+MMAP_THRESHOLD = 16 << 20
+TRIM_THRESHOLD = 64 << 20
 
 #: What the last :func:`prepare` call decided (for diagnostics / logging).
 STATE: dict = {}
@@ -184,12 +197,26 @@ def _prepare_petsc():
     STATE["petsc_dir"] = target
 
 
+def _prepare_malloc():
+    if not sys.platform.startswith("linux") or "MALLOC_MMAP_THRESHOLD_" in os.environ or "MALLOC_TRIM_THRESHOLD_" in os.environ:
+        STATE["malloc"] = "left alone"
+        return
+    try:
+        mallopt = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").mallopt
+    except (OSError, AttributeError):        # not glibc
+        STATE["malloc"] = "no mallopt: left alone"
+        return
+    ok = mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1 and mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1
+    STATE["malloc"] = f"mmap threshold {MMAP_THRESHOLD >> 20} MB, trim threshold {TRIM_THRESHOLD >> 20} MB" if ok else "mallopt refused"
+
+
 def prepare() -> dict:
-    """Set up PETSc selection and threading; safe to call more than once.
+    """Set up PETSc selection, threading and malloc; safe to call more than once.
 
     Returns a copy of :data:`STATE` describing what was decided.
     """
     STATE.clear()
     _prepare_petsc()
     _prepare_threads()
+    _prepare_malloc()
     return dict(STATE)

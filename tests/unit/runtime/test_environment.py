@@ -155,3 +155,42 @@ def test_threads_untouched_serial(size):
     rep = _report(_run(env, want_petsc=False))
     assert rep["OPENBLAS_NUM_THREADS"] is None
     assert rep["OMP_NUM_THREADS"] is None
+
+
+# ---------------------------------------------------------------- malloc
+
+_FAULTS = textwrap.dedent(
+    """
+    import json, resource
+    import bie_mpi
+    from bie_mpi.runtime import environment
+    import numpy as np
+    x = [np.ones(500_000) for _ in range(3)]  # 4 MB each: loop temporaries at 64 harmonics
+    del x
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(50):
+        a, b = np.ones(500_000), np.ones(500_000)
+        del a, b
+    print("REPORT " + json.dumps({"faults": resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before,
+                                  "malloc": environment.STATE.get("malloc")}))
+    """
+)
+
+
+def _faults(env_overrides):
+    env = {k: v for k, v in os.environ.items() if k not in _SCRUB + ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_")}
+    env.update(env_overrides)
+    res = subprocess.run([python_executable(), "-c", _FAULTS], env=env, cwd=str(REPO_ROOT),
+                         capture_output=True, text=True, timeout=120)
+    return _report(res)
+
+
+def test_loop_temporaries_reuse_the_heap():
+    """After `import bie_mpi` freed 4 MB arrays' pages serve the next ones (no fresh zero-filled pages: < 1 fault per
+    allocation, where each of an array's 977 pages faults when mapped anew: glibc's defaults gave 96 083 faults for
+    these 100 allocations, trimming the heap at every free); a user's MALLOC_MMAP_THRESHOLD_ is kept (at 128 kB every
+    allocation maps and faults again)."""
+    tuned = _faults({})
+    assert tuned["malloc"].startswith("mmap threshold 16 MB") and tuned["faults"] < 50, tuned
+    user = _faults({"MALLOC_MMAP_THRESHOLD_": "131072"})
+    assert user["malloc"] == "left alone" and user["faults"] > 100 * 900, user
