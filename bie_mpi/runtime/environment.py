@@ -34,7 +34,6 @@ in a process; choose it through the environment of a new process.
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import glob
 import importlib.util
 import os
@@ -51,7 +50,8 @@ DEBIAN_PETSC_ROOT = "/usr/lib/petscdir"
 # Debian's default alternative (only present with libpetsc*-dev / petsc-dev).
 DEBIAN_DEFAULT_LINK = "/usr/lib/petsc"
 
-# glibc mallopt parameters and the values set (bytes): the matrices (≥ 25 MB) stay mapped and go back on free.
+# glibc mallopt parameters and the values set (bytes): arrays above 16 MB (the matrices from n_front 56 on) stay
+# mapped and go back to the system on free; at most 64 MB of freed heap is kept.
 M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
 MMAP_THRESHOLD = 16 << 20
 TRIM_THRESHOLD = 64 << 20
@@ -202,7 +202,7 @@ def _prepare_malloc():
         STATE["malloc"] = "left alone"
         return
     try:
-        mallopt = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").mallopt
+        mallopt = ctypes.CDLL(None).mallopt  # the C library the interpreter runs on
     except (OSError, AttributeError):        # not glibc
         STATE["malloc"] = "no mallopt: left alone"
         return
