@@ -50,7 +50,7 @@ DEBIAN_PETSC_ROOT = "/usr/lib/petscdir"
 # Debian's default alternative (only present with libpetsc*-dev / petsc-dev).
 DEBIAN_DEFAULT_LINK = "/usr/lib/petsc"
 
-# glibc mallopt parameters and the values set (bytes): arrays above 16 MB (the matrices from n_front 56 on) stay
+# glibc mallopt parameters and the values set (bytes): arrays above 16 MB (the penny's matrices from n_front 64 on) stay
 # mapped and go back to the system on free; at most 64 MB of freed heap is kept.
 M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
 MMAP_THRESHOLD = 16 << 20
