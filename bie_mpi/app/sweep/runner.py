@@ -232,11 +232,15 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
 def worker_env(jobs, ranks, cores=None):
     """A worker's environment: the cores shared out as BLAS/OpenMP threads per rank, max(1, cores // (jobs × ranks)),
     where the user has not set them. A one-rank worker would otherwise start a BLAS thread per core, and
-    `--jobs 2 --ranks 1` run four threads on two cores (runtime.environment limits only ranks of a larger world)."""
+    `--jobs 2 --ranks 1` run four threads on two cores (runtime.environment limits only ranks of a larger world).
+    With several workers OpenMPI must not bind: each mpirun binds its ranks from core 0 on (by core up to 2 ranks),
+    so two one-rank workers shared core 0 and took 3–5× as long per task (OMPI_MCA_hwloc_base_binding_policy)."""
     cores = len(os.sched_getaffinity(0)) if cores is None else cores
     env = dict(os.environ)
     for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
         env.setdefault(var, str(max(1, cores // (jobs * ranks))))
+    if jobs > 1:
+        env.setdefault("OMPI_MCA_hwloc_base_binding_policy", "none")
     return env
 
 

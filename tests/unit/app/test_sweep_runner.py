@@ -63,3 +63,12 @@ def test_workers_share_the_cores_as_blas_threads(monkeypatch):
     assert worker_env(4, 4, cores=2)["OPENBLAS_NUM_THREADS"] == "1"
     monkeypatch.setenv("OPENBLAS_NUM_THREADS", "3")
     assert worker_env(2, 1, cores=2)["OPENBLAS_NUM_THREADS"] == "3"
+
+
+def test_several_workers_are_not_bound_to_the_same_core(monkeypatch):
+    """OpenMPI binds each mpirun's ranks from core 0 on: with several workers the runner asks it not to bind (two
+    one-rank workers on core 0 took 3-5x as long per task); a single worker keeps OpenMPI's binding."""
+    from bie_mpi.app.sweep.runner import worker_env
+    monkeypatch.delenv("OMPI_MCA_hwloc_base_binding_policy", raising=False)
+    assert worker_env(2, 1, cores=2)["OMPI_MCA_hwloc_base_binding_policy"] == "none"
+    assert "OMPI_MCA_hwloc_base_binding_policy" not in worker_env(1, 2, cores=2)
