@@ -6,7 +6,9 @@
 # no-contact curve (within 0.1 % of the independent values for 0 <= k2a <= 6); with friction the error is
 # mostly the edge closure of the harmonics the mesh cannot assemble (README, "The error of a friction result").
 #   python -m bie_mpi.sweep list jobs/seed_figs.yaml --dry-run
-#   python -m bie_mpi.sweep run jobs/seed_figs.yaml --jobs 1 --ranks 2      (or jobs/sweep.sbatch)
+#   python -m bie_mpi.sweep run jobs/seed_figs.yaml --jobs 2 --ranks 1      (or jobs/sweep.sbatch)
+# Two one-rank workers: 5:28 on this 2-core machine against 7:08 for one 2-rank worker, the same numbers
+# (README, "Parameter sweeps").
 #   python -m bie_mpi.sweep merge jobs/seed_figs.yaml results/seed_figs.h5
 #   python postprocess/figs3to6.py results/seed_figs.h5
 base: ../cases/penny.yaml
@@ -18,6 +20,6 @@ friction: [null, 0.02, 0.3]
 # 1e-8): over the 488 friction results of this sweep max|K|/K_st moved by <= 5.3e-5 relative against tol 1e-6
 # (docs/performance.md, "The seed sweep"), at most 0.8 % of the point's error bar at every k2a > 0, for
 # 8:48 -> 5:57 of wall time; the error estimate counts it (app.estimate, LOOP_FACTOR). contact.step is the
-# case default (auto: 0.5 + k2a/2): the whole sweep 4:48 on 2 ranks (README, "Parameter sweeps").
+# case default (auto: 0.5 + k2a/2).
 contact: {normal_pressure: 1.0, tol: 1.0e-5}
 output: ../results/seed_figs
