@@ -87,12 +87,14 @@ def main():
 def reference(point, run, args, earlier, comm):
     """((R_ref, converged, seconds, reused), (n_front, harmonics, closure_from)) of the run refined in every knob
     (R_ref etc. on rank 0): taken from `earlier` where it holds that reference, else computed."""
-    c = run.case["contact"] if comm.rank == 0 else None
-    settings = comm.bcast((config.refined_n_front(run.case["mesh"]["n_front"], estimate.MESH_FACTOR ** 2),
-                           args.harmonics_factor * c["harmonics"],
-                           config.refined_closure_from(c["closure_from"], 2) if args.reference_closure_from is None
-                           else args.reference_closure_from)
-                          if comm.rank == 0 else None, root=0)
+    settings = None
+    if comm.rank == 0:
+        c = run.case["contact"]
+        closure_from = (config.refined_closure_from(c["closure_from"], 2) if args.reference_closure_from is None
+                        else args.reference_closure_from)
+        settings = (config.refined_n_front(run.case["mesh"]["n_front"], estimate.MESH_FACTOR ** 2),
+                    args.harmonics_factor * c["harmonics"], closure_from)
+    settings = comm.bcast(settings, root=0)
     key = (point["crack.b"], point["contact"]["friction"], point["load.k2a"]) + settings
     if key in earlier:
         row = earlier[key]

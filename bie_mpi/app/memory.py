@@ -84,7 +84,8 @@ def estimate(case, mesh, ranks, complex_build=True, free_system=False):
     also factorised unshifted (a sweep task's no-contact curve beside its friction runs), c more
     units on the first harmonic's group when the contact shift is non-zero. With
     contact.error_estimate: refine the largest of this mesh's, the 2K harmonics' on it while the run's are
-    still held (app.estimate builds them from the run's rows, then frees the run's) and the refined mesh's."""
+    still held (app.estimate builds them from the run's rows, then frees the run's) and the refined mesh's (on 2K
+    too: config.refined_case)."""
     out = _estimate(case, mesh, ranks, complex_build, free_system)
     if case["contact"] is not None and case["contact"].get("error_estimate") == "refine":
         from ..bem import mesh as meshmod
