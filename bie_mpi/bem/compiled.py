@@ -168,3 +168,21 @@ def ray_sums(Wt, e, iso, aniso, x0, x1, coef, exps):
                 out[k, j, 1] += c * acc[m, 2]
                 out[k, j, 2] += c * (acc[m, 0] + acc[m, 3])
     return out
+
+
+@njit(cache=True, nogil=True)
+def subtract_image(out, f, scale, s0, s1):
+    """out[p, α, e·M + j, β] −= scale[e, j] · sign_β · F_αβ[p, e, j] for one image of the columns, F = (f1, f2;
+    f2, f3) from f (P, E, M, 3) and the image's signs (s0, s1) of the column components β (bem.mesh.IMAGE_SIGNS):
+    the 1/w scale, the 2×2 tensor, the image sign and the sum over images in one pass."""
+    P, E, M = f.shape[0], f.shape[1], f.shape[2]
+    for p in range(P):
+        for e in range(E):
+            for j in range(M):
+                c = scale[e, j]
+                n = e * M + j
+                a, b, d = f[p, e, j, 0] * c, f[p, e, j, 1] * c, f[p, e, j, 2] * c
+                out[p, 0, n, 0] -= a * s0
+                out[p, 0, n, 1] -= b * s1
+                out[p, 1, n, 0] -= b * s0
+                out[p, 1, n, 1] -= d * s1

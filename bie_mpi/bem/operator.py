@@ -84,21 +84,21 @@ class Operator:
         out = np.empty((hi - lo, 2, self.n, 2), dtype=complex)
         for c0 in range(lo, hi, self.row_chunk):
             c1 = min(hi, c0 + self.row_chunk)
-            out[c0 - lo:c1 - lo] = self._rows(np.arange(c0, c1)).transpose(0, 2, 1, 3)
+            self._rows(np.arange(c0, c1), out[c0 - lo:c1 - lo])
         return out.reshape(2 * (hi - lo), 2 * self.n)
 
     def _sign(self, s):
         return meshmod.IMAGE_SIGNS[s] if self.mesh.quarter else np.ones(2)
 
-    def _rows(self, rows):
-        """H for collocation rows (P,) against the solved elements: (P, N, 2, 2)."""
+    def _rows(self, rows, out):
+        """H for collocation rows (P,) against the solved elements into out (P, 2, N, 2) (row point, α, column, β)."""
         x = self.mesh.centroids[rows]
         total = np.zeros((len(rows), self.mesh.n, 2, 2), dtype=complex)
         total += self._static_rows(rows, x)
         if self.k2a > 0:
             for s, cols in enumerate(self.columns):
                 total += self._dynamic(rows, x, cols, own=(s == 0)) * self._sign(s)[None, None, None, :]
-        return -total
+        np.negative(total.transpose(0, 2, 1, 3), out=out)
 
     def _static_rows(self, rows, x):
         """Σ over images of the static integrals for the rows (P, N, 2, 2), real; from the cache if there."""

@@ -139,14 +139,14 @@ class WeightedOperator(Operator):
             return [WeightedColumns.whole(quadrant, verts)]
         return [WeightedColumns(verts, self.mesh.aspect, self.basis, dynamic)]
 
-    def _rows(self, rows):
-        """H for collocation points rows (P,) against every unknown: (P, n, 2, 2)."""
+    def _rows(self, rows, out):
+        """H for collocation points rows (P,) against every unknown into out (P, 2, n, 2) (row point, α,
+        column, β): −(static rows + Σ_s sign_s · dynamic image s), the images added in one compiled pass each."""
         x = self.points[rows]
-        total = self._static_rows(rows, x).astype(complex)
+        np.negative(self._static_rows(rows, x).transpose(0, 2, 1, 3), out=out)
         if self.k2a > 0:
             for s, cols in enumerate(self.columns):
-                total += self._dynamic(rows, x, cols, s) * self._sign(s)[None, None, None, :]
-        return -total
+                compiled.subtract_image(out, self._dynamic(rows, x, cols, s), cols.scale, *self._sign(s))
 
     def _static(self, x, cols, s):
         """(1/w) f.p.∫ F_static w L_j over the functions of image s for the points x: (P, n, 2, 2), real."""
@@ -161,7 +161,8 @@ class WeightedOperator(Operator):
         return self._finish(f, cols)
 
     def _dynamic(self, rows, x, cols, s):
-        """(1/w) ∫ ΔF w L_j over every column function for the points x (rows): (P, n, 2, 2), complex."""
+        """∫ ΔF w L_j over every column function for the points x (rows): (P, E, M, 3) (F11, F12, F22), complex,
+        not yet scaled by 1/w (compiled.subtract_image does)."""
         table = self._table()
         f = self._by_rules(x, cols.rules["dynamic"], cols,
                            lambda *a: compiled.dynamic_rule_sums(*a[:5], table.k2, kernels.TABLE_STEP, table.table, a[5]),
@@ -169,7 +170,7 @@ class WeightedOperator(Operator):
         p, e, geo = self._near_rays(rows, x, cols, s)
         if len(p):
             f[p, e] = rays.dynamic_integral(geo, table)
-        return self._finish(f, cols)
+        return f
 
     def _near_rays(self, rows, x, cols, s):
         """The pairs (p, e) within DYNAMIC_NEAR diameters and their rays.DynamicRays (geometry: kept in the

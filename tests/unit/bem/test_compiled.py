@@ -84,3 +84,19 @@ def test_ray_sums_equal_numpy_with_the_basis():
         want[..., 2] += s_iso.sum(axis=(1, 2))
         want /= 4 * np.pi
         assert np.abs(got - want).max() <= 1e-11 * np.abs(want).max()
+
+
+def test_subtract_image_is_the_scaled_signed_tensor():
+    """out −= scale · sign_β · (F11, F12; F12, F22) in the (point, α, unknown, β) layout of Operator.block."""
+    rng = np.random.default_rng(5)
+    P, E, M = 4, 3, 6
+    f = rng.normal(size=(P, E, M, 3)) + 1j * rng.normal(size=(P, E, M, 3))
+    scale = rng.uniform(1.0, 3.0, (E, M))
+    start = rng.normal(size=(P, 2, E * M, 2)) + 0j
+    for signs in ((1.0, 1.0), (-1.0, 1.0), (1.0, -1.0)):
+        out = start.copy()
+        compiled.subtract_image(out, f, scale, *signs)
+        g = (f * scale[None, :, :, None]).reshape(P, E * M, 3)
+        tensor = np.stack([np.stack([g[..., 0], g[..., 1]], -1), np.stack([g[..., 1], g[..., 2]], -1)], -2)  # (P, n, α, β)
+        want = start - (tensor * np.array(signs)).transpose(0, 2, 1, 3)
+        assert np.abs(out - want).max() <= SUM_TOL * np.abs(want).max()
