@@ -52,14 +52,25 @@ def _eta(done_est, done_wall, todo_est, running, jobs):
     return rate * (todo_est + running / 2) / jobs
 
 
-def _chunks(spec, base, todo, jobs):
+def chunks_by_cost(spec, base, todo, jobs, seconds):
     """The workers' shares: the tasks grouped by their petsc_options (a worker starts PETSc once), each
-    group dealt round-robin to at most `jobs` workers, in task order within a worker."""
+    group dealt to at most `jobs` workers longest first, each task to the least loaded by the estimated
+    `seconds` {task: s} (greedy LPT), in task order within a worker (consecutive tasks share a mesh:
+    app.sweep.tasks.StaticRows). The seed sweep's measured task times, two workers: 302.6 / 307.5 s
+    dealt so, 295.3 / 314.9 s dealt round-robin."""
     first = next((f for f in spec[FRICTION_KEY] if f is not None), None)
     groups = {}
     for t, p in todo:
         groups.setdefault(spec_case(spec, base, p, first)["petsc_options"], []).append((t, p))
-    return [c for g in groups.values() for c in (g[i::jobs] for i in range(min(jobs, len(g)))) if c]
+    out = []
+    for group in groups.values():
+        shares, load = [[] for _ in range(min(jobs, len(group)))], [0.0] * min(jobs, len(group))
+        for t, p in sorted(group, key=lambda tp: (-seconds[tp[0]], tp[0])):
+            w = load.index(min(load))
+            shares[w].append((t, p))
+            load[w] += seconds[t]
+        out += [sorted(c) for c in shares if c]
+    return out
 
 
 class Worker:
@@ -191,7 +202,7 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
     todo = [(t, p) for t, p in selected if force or task_state(spec, base, folder, p)[0] != DONE]
     # a worker starts once: its tasks after the first do not pay the start-up
     est = {t: task_seconds(spec, base, p, ranks) - START for t, p in todo}
-    chunks = _chunks(spec, base, todo, jobs)
+    chunks = chunks_by_cost(spec, base, todo, jobs, est)
     print(f"bie_mpi.sweep: {len(selected)} tasks, {len(todo)} to run, {jobs} at a time on {ranks} rank(s); "
           f"estimate {_clock((sum(est.values()) + START * len(chunks)) / jobs)}", flush=True)
     events, workers, failed, n_done, t0 = queue.Queue(), [], [], 0, time.perf_counter()

@@ -1,7 +1,9 @@
 """app.sweep.runner in process: the worker's output cut into the tasks' logs at its start/end lines, a
 failed task's late stderr line (forwarded apart from stdout) kept in its log before its summary, and a
-worker that dies in a task failing that task only."""
-from bie_mpi.app.sweep.runner import Worker, handle_output
+worker that dies in a task failing that task only; the tasks dealt to the workers by their estimated cost."""
+from pathlib import Path
+
+from bie_mpi.app.sweep.runner import Worker, chunks_by_cost, handle_output
 from bie_mpi.app.sweep.spec import MARK
 
 
@@ -72,3 +74,18 @@ def test_several_workers_are_not_bound_to_the_same_core(monkeypatch):
     monkeypatch.delenv("OMPI_MCA_hwloc_base_binding_policy", raising=False)
     assert worker_env(2, 1, cores=2)["OMPI_MCA_hwloc_base_binding_policy"] == "none"
     assert "OMPI_MCA_hwloc_base_binding_policy" not in worker_env(1, 2, cores=2)
+
+
+def test_tasks_are_dealt_longest_first_to_the_least_loaded_worker():
+    """Greedy LPT on the estimates: every task once, each worker's in task order, the loads within the
+    longest task of each other; round-robin would give 10 + 1 + 1 against 9 + 1 here."""
+    from bie_mpi.app.sweep.spec import check_spec
+    spec, base, _, todo = check_spec(str(Path(__file__).parents[3] / "jobs" / "seed_figs.yaml"))
+    todo = todo[:5]
+    seconds = dict(zip([t for t, _ in todo], [10.0, 9.0, 1.0, 1.0, 1.0]))
+    chunks = chunks_by_cost(spec, base, todo, 2, seconds)
+    assert sorted(t for c in chunks for t, _ in c) == [t for t, _ in todo]
+    assert all([t for t, _ in c] == sorted(t for t, _ in c) for c in chunks)
+    loads = sorted(sum(seconds[t] for t, _ in c) for c in chunks)
+    assert loads == [11.0, 11.0]
+    assert len(chunks_by_cost(spec, base, todo[:1], 4, seconds)) == 1
