@@ -73,11 +73,14 @@ def task_seconds_of(case, frictions, ranks=RANKS, mesh=None):
     return seconds
 
 
-def task_seconds(spec, base, params, ranks=RANKS):
-    """task_seconds_of for the task with varied values `params` of a spec."""
-    from .spec import FRICTION_KEY, spec_case
+def task_seconds(spec, base, params, ranks=RANKS, meshes=None):
+    """task_seconds_of for the task with varied values `params` of a spec; meshes: a dict that keeps the
+    meshes from task to task (spec.mesh_of: a sweep along k2a has a few; building one per task took 4 s for
+    the seed sweep's 122 before its workers started)."""
+    from .spec import FRICTION_KEY, mesh_of, spec_case
     first = next((f for f in spec[FRICTION_KEY] if f is not None), None)
-    return task_seconds_of(spec_case(spec, base, params, first), spec[FRICTION_KEY], ranks)
+    case = spec_case(spec, base, params, first)
+    return task_seconds_of(case, spec[FRICTION_KEY], ranks, mesh_of(case, {} if meshes is None else meshes))
 
 
 def estimate(case, frictions, ranks=RANKS):

@@ -201,7 +201,8 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
     selected = [(t, p) for t, p in tasks(spec) if only is None or t in only]
     todo = [(t, p) for t, p in selected if force or task_state(spec, base, folder, p)[0] != DONE]
     # a worker starts once: its tasks after the first do not pay the start-up
-    est = {t: task_seconds(spec, base, p, ranks) - START for t, p in todo}
+    meshes = {}
+    est = {t: task_seconds(spec, base, p, ranks, meshes) - START for t, p in todo}
     chunks = chunks_by_cost(spec, base, todo, jobs, est)
     print(f"bie_mpi.sweep: {len(selected)} tasks, {len(todo)} to run, {jobs} at a time on {ranks} rank(s); "
           f"estimate {_clock((sum(est.values()) + START * len(chunks)) / jobs)}", flush=True)

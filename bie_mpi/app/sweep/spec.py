@@ -235,6 +235,14 @@ def _runnable(spec, case, mesh, task_id):
     return None
 
 
+def mesh_of(case, meshes):
+    """The mesh of a resolved case, built once per geometry (aspect, mesh section, symmetry) in `meshes`."""
+    geometry = (case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()), case["solver"]["symmetry"])
+    if geometry not in meshes:
+        meshes[geometry] = meshmod.build(case)
+    return meshes[geometry]
+
+
 def _check_tasks(spec, base, todo):
     """Every task's case at every friction value validated, its mesh built (once per geometry) and its
     harmonics checked (_runnable); SweepError / CaseError / MeshError otherwise."""
@@ -246,11 +254,7 @@ def _check_tasks(spec, base, todo):
     for task_id, params in todo:
         for f in spec[FRICTION_KEY]:
             case = spec_case(spec, base, params, f)
-            geometry = (case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()),
-                        case["solver"]["symmetry"])
-            if geometry not in meshes:
-                meshes[geometry] = meshmod.build(case)
-            problem = _runnable(spec, case, meshes[geometry], task_id)
+            problem = _runnable(spec, case, mesh_of(case, meshes), task_id)
             if problem:
                 raise SweepError(problem)
 
