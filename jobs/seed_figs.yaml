@@ -16,10 +16,10 @@ vary:
   crack.b: [1.0, 0.5]
   load.k2a: {start: 0.0, stop: 6.0, step: 0.1}
 friction: [null, 0.02, 0.3]
-# q_n [Pa]; with tau = 1 Pa (the base case) g = k_tau q_n / tau = k_tau. tol 1e-5 (the case default is
-# 1e-8): over the 488 friction results of this sweep max|K|/K_st moved by <= 5.3e-5 relative against tol 1e-6
-# (docs/performance.md, "The seed sweep"), at most 0.8 % of the point's error bar at every k2a > 0, for
-# 8:48 -> 5:57 of wall time; the error estimate counts it (app.estimate, LOOP_FACTOR). contact.step is the
-# case default (auto: 0.5 + k2a/2).
-contact: {normal_pressure: 1.0, tol: 1.0e-5}
+# q_n [Pa]; with tau = 1 Pa (the base case) g = k_tau q_n / tau = k_tau. tol 3e-5 (the case default is
+# 1e-8): over the 488 friction results of this sweep max|K|/K_st is within 8.3e-5 relative of tol 1e-6
+# (2.8 x tol; tol 1e-5: 1.5e-5), at most 6.7 % of the point's error bar at every k2a > 0, for 15 % fewer
+# iterations than tol 1e-5 (docs/performance.md, "The seed sweep"); the error estimate counts it (app.estimate,
+# LOOP_FACTOR x tol). contact.step is the case default (auto: 0.5 + k2a/2).
+contact: {normal_pressure: 1.0, tol: 3.0e-5}
 output: ../results/seed_figs

@@ -3,7 +3,7 @@
 # README, "The error of a friction result"). Slower than jobs/seed_figs.yaml: every task also runs its
 # loops on twice the harmonics and assembles its harmonics on a mesh with 4/3 the front elements.
 #   python -m bie_mpi.sweep list jobs/seed_figs_errors.yaml --dry-run
-#   python -m bie_mpi.sweep run jobs/seed_figs_errors.yaml --jobs 1 --ranks 2   (54:57 at 64 harmonics, 3.1 GB per process)
+#   python -m bie_mpi.sweep run jobs/seed_figs_errors.yaml --jobs 2 --ranks 1   (37:58 at 64 harmonics, 5.4 GB per process)
 #   python -m bie_mpi.sweep merge jobs/seed_figs_errors.yaml results/seed_figs_errors.h5
 #   python postprocess/figs3to6.py results/seed_figs_errors.h5
 base: ../cases/penny.yaml
@@ -11,5 +11,5 @@ vary:
   crack.b: [1.0, 0.5]
   load.k2a: {start: 0.0, stop: 6.0, step: 0.1}
 friction: [null, 0.02, 0.3]
-contact: {normal_pressure: 1.0, tol: 1.0e-5, error_estimate: refine}
+contact: {normal_pressure: 1.0, tol: 3.0e-5, error_estimate: refine}
 output: ../results/seed_figs_errors

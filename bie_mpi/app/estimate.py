@@ -26,8 +26,9 @@ at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for 
       h³ without contact, but with friction their steps are dominated by the closure (§7): 1.
   projection loop: it stops at the residual contact.tol, not at the fixed point:
           e_tol = LOOP_FACTOR · tol · |R|.
-      Measured over the 488 friction results of the seed sweep: tol 1e-5 against 1e-6 moved R by at most
-      5.3 · 1e-5 relative (1e-6 against 1e-8: 0.11 · 1e-6; docs/performance.md, "The seed sweep").
+      Measured over the 488 friction results of the seed sweep (64 harmonics from k2a 0.8): tol 3e-5 against
+      1e-6 moved R by at most 2.8 · tol relative, tol 1e-5 by 1.5 · tol (at 16 harmonics 5.3 · tol; 1e-6 against
+      1e-8: 0.11 · 1e-6; docs/performance.md, "The seed sweep").
 The estimate is e_K + e_h + e_tol; the two refined results (K doubled; then the mesh refined too) are written, and whether both refined loops
 converged (error_loops_converged: an estimate from a stopped loop is no estimate). Checked against
 runs refined in every knob: benchmarks/error_check.py. Cost: one more loop per friction value on twice the harmonics (those the
