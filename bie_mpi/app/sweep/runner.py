@@ -56,8 +56,9 @@ def chunks_by_cost(spec, base, todo, jobs, seconds):
     """The workers' shares: the tasks grouped by their petsc_options (a worker starts PETSc once), each
     group dealt to at most `jobs` workers longest first, each task to the least loaded by the estimated
     `seconds` {task: s} (greedy LPT), in task order within a worker (consecutive tasks share a mesh:
-    app.sweep.tasks.StaticRows). The seed sweep's measured task times, two workers: 302.6 / 307.5 s
-    dealt so, 295.3 / 314.9 s dealt round-robin."""
+    app.sweep.tasks.StaticRows). The seed sweep's task times (fourth stop), two workers: 302.6 / 307.5 s
+    dealt so, 295.3 / 314.9 s round-robin; the fifth stop's 280.7 / 296.7 s, the cost model's error on single
+    tasks (docs/performance.md, "The seed sweep")."""
     first = next((f for f in spec[FRICTION_KEY] if f is not None), None)
     groups = {}
     for t, p in todo:
