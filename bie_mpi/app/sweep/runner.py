@@ -65,12 +65,13 @@ def chunks_by_cost(spec, base, todo, jobs, seconds):
         groups.setdefault(spec_case(spec, base, p, first)["petsc_options"], []).append((t, p))
     out = []
     for group in groups.values():
-        shares, load = [[] for _ in range(min(jobs, len(group)))], [0.0] * min(jobs, len(group))
+        n = min(jobs, len(group))
+        shares, load = [[] for _ in range(n)], [0.0] * n
         for t, p in sorted(group, key=lambda tp: (-seconds[tp[0]], tp[0])):
             w = load.index(min(load))
             shares[w].append((t, p))
             load[w] += seconds[t]
-        out += [sorted(c) for c in shares if c]
+        out += [sorted(c, key=lambda tp: tp[0]) for c in shares]
     return out
 
 
