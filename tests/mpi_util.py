@@ -99,11 +99,13 @@ def run_command(
     env: Optional[Mapping[str, str]] = None,
     timeout: float = 900,
     cwd=None,
+    input: Optional[str] = None,
 ) -> subprocess.CompletedProcess:
-    """Run ``cmd`` in its own process group; capture text output; kill the group on timeout."""
+    """Run ``cmd`` in its own process group (``input`` on its standard input, else none); capture text
+    output; kill the group on timeout."""
     proc = subprocess.Popen(
         [str(c) for c in cmd],
-        stdin=subprocess.DEVNULL,
+        stdin=subprocess.DEVNULL if input is None else subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -112,7 +114,7 @@ def run_command(
         start_new_session=True,  # new process group: mpirun and all ranks
     )
     try:
-        out, err = proc.communicate(timeout=timeout)
+        out, err = proc.communicate(input=input, timeout=timeout)
     except subprocess.TimeoutExpired:
         _kill_group(proc)
         out, err = proc.communicate()

@@ -15,10 +15,11 @@ MARK = "@bie_mpi.sweep.task"
 CLOCK = {"seconds", "setup_seconds", "created", "hostname", "wall_seconds", "DIMENSION_LIST", "REFERENCE_LIST"}
 
 
-def _task(spec, ids, ranks=1):
+def _task(spec, ids, ranks=1, feed=None):
+    """`sweep task SPEC IDS` under mpirun; with feed (text), `--feed` with it on the standard input."""
     cmd = [mpirun_executable() or "mpirun", "-n", str(ranks), python_executable(), "-m", "bie_mpi.sweep", "task",
-           str(spec), ids]
-    return run_command(cmd, env=sweep_env(), timeout=SWEEP_TIMEOUT, cwd=spec.parent)
+           str(spec), ids] + ([] if feed is None else ["--feed"])
+    return run_command(cmd, env=sweep_env(), timeout=SWEEP_TIMEOUT, cwd=spec.parent, input=feed)
 
 
 def _content(path):
@@ -54,6 +55,36 @@ def test_one_worker_writes_the_files_of_tasks_run_alone(tmp_path):
             if k.endswith("@provenance") or "version" in k:
                 continue
             assert np.array_equal(np.asarray(ca[k]), np.asarray(cb[k])), (a.name, k)   # the same operations: equal
+
+
+def test_a_fed_worker_on_two_ranks_runs_the_ids_of_its_input_in_their_order(tmp_path):
+    """--feed: rank 0 reads the ids (mpirun forwards the input to it) and both ranks run them, in the order
+    given, until the end of input; the files are those of the same tasks given on the command line."""
+    spec_f, spec_1 = write_spec(tmp_path / "fed"), write_spec(tmp_path / "alone")
+    res = ok(_task(spec_f, f"0-{N_TASKS - 1}", ranks=2, feed="3\n0\n"))
+    marks = [line[line.index(MARK):].split()[1:] for line in res.stdout.splitlines() if MARK in line]
+    assert marks == [["3", "start"], ["3", "end", "0"], ["0", "start"], ["0", "end", "0"]], res.stdout
+    ok(_task(spec_1, "0,3", ranks=2))
+    files_f, files_1 = task_files(spec_f.parent), task_files(spec_1.parent)
+    assert [p.name for p in files_f] == [p.name for p in files_1] == sorted(f"{TASK_NAMES[t]}.h5" for t in (0, 3))
+    for a, b in zip(files_f, files_1):
+        ca, cb = _content(a), _content(b)
+        assert sorted(ca) == sorted(cb), a.name
+        for k in ca:
+            if not (k.endswith("@provenance") or "version" in k):
+                assert np.array_equal(np.asarray(ca[k]), np.asarray(cb[k])), (a.name, k)
+
+
+def test_a_fed_id_outside_the_workers_ids_is_one_line_exit_2(tmp_path):
+    """An id not among IDS (or not an id) stops the worker on both ranks alike: one line, exit 2, no hang,
+    and the task given before it done."""
+    spec = write_spec(tmp_path)
+    res = _task(spec, "0-1", ranks=2, feed="1\n2\n0\n")
+    assert res.returncode == 2, res.stdout + res.stderr
+    # (a worker's error lines go to its one output stream, stdout: app.sweep.cli._task)
+    errors = [x for x in res.stdout.splitlines() if "error" in x]
+    assert errors == ["bie_mpi.sweep: error: task --feed: '2' is not one of the ids 0-1"], res.stdout
+    assert [p.name for p in task_files(tmp_path)] == [f"{TASK_NAMES[1]}.h5"]
 
 
 def test_ids_out_of_range_are_one_line_exit_2(tmp_path):

@@ -2,8 +2,9 @@
 
 The spec's keys: app.sweep.spec (and jobs/seed_figs.yaml).
 
-Commands: `list SPEC [--dry-run | --count]`, `task SPEC IDS` (under mpirun: one task, or a worker that
-runs several, e.g. 0-9,12, in one MPI start-up, each between `MARK start`/`MARK end RC` lines),
+Commands: `list SPEC [--dry-run | --count]`, `task SPEC IDS [--feed]` (under mpirun: one task, or a worker
+that runs several, e.g. 0-9,12, in one MPI start-up, each between `MARK start`/`MARK end RC` lines; with
+--feed the ids it is given one a line on its input, each one of IDS),
 `run SPEC [--jobs N] [--ranks R] [--tasks IDS]` (local runner), `merge SPEC OUT.h5`.
 """
 import argparse
@@ -15,7 +16,7 @@ from ...runtime import faults, logs, signals
 from .estimate import START, estimate
 from .merge import merge
 from .runner import parse_ids, run_all
-from .spec import FRICTION_KEY, MARK, SweepError, check_spec, expand_ids, spec_case
+from .spec import FRICTION_KEY, MARK, SweepError, check_spec, expand_ids, id_ranges, spec_case
 from .status import task_state
 
 
@@ -41,6 +42,8 @@ def _parser():
     a.add_argument("spec")
     a.add_argument("ids")
     a.add_argument("--force", action="store_true", help="recompute even when the file is up to date")
+    a.add_argument("--feed", action="store_true", help="run the ids read one a line from standard input, each "
+                                                        "one of IDS, until its end (the local runner's workers)")
     a = sub.add_parser("run", help="local runner: every task not up to date (missing, stale, unreadable)")
     a.add_argument("spec")
     a.add_argument("--jobs", type=_positive, default=1, help="tasks at a time, >= 1")
@@ -100,7 +103,7 @@ def _task(args, spec, base, folder, todo, comm):
     os.dup2(sys.stdout.fileno(), sys.stderr.fileno())
     signals.install_signal_handlers()
     static, failed = StaticRows(), 0
-    for task_id in ids:
+    for task_id in (_fed(ids, comm) if args.feed else ids):
         if comm.rank == 0:
             print(f"{MARK} {task_id} start", flush=True)
         rc = _one_task(args, spec, base, folder, task_id, comm, static)
@@ -108,6 +111,27 @@ def _task(args, spec, base, folder, todo, comm):
             print(f"{MARK} {task_id} end {rc}", flush=True)
         failed = failed or rc
     return 1 if failed else 0
+
+
+def _fed(ids, comm):
+    """The task ids read one a line from standard input on rank 0 (mpirun forwards its input there), each one
+    of `ids` (SweepError on every rank otherwise), until the end of input."""
+    while True:
+        line = ""
+        if comm.rank == 0:
+            try:
+                line = sys.stdin.readline()
+            except signals.Interrupted as exc:
+                _error(f"stopped by {exc} between tasks")
+                if comm.size > 1:
+                    comm.Abort(exc.exit_status)
+                sys.exit(exc.exit_status)
+        line = comm.bcast(line.strip(), root=0)
+        if not line:
+            return
+        if not line.isdigit() or int(line) not in ids:
+            raise SweepError(f"task --feed: {line!r} is not one of the ids {id_ranges(ids)}")
+        yield int(line)
 
 
 def _one_task(args, spec, base, folder, task_id, comm, static):

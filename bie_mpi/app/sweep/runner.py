@@ -1,10 +1,10 @@
-"""The local runner: every task not `done`, run by workers `mpirun -n R python -m bie_mpi.sweep task SPEC IDS`,
-N workers at a time, each over its share of the tasks in one MPI start-up (app.sweep.cli: the worker
-keeps a mesh's static rows from task to task).
+"""The local runner: every task not `done`, run by workers `mpirun -n R python -m bie_mpi.sweep task SPEC IDS
+--feed`, N workers at a time, each over the tasks it is fed one by one as it frees up (TaskPool) in one
+MPI start-up (app.sweep.cli: the worker keeps a mesh's static rows from task to task).
 
 Each task's output (the worker's lines between its `MARK start` and `MARK end` lines) goes to a log file
 next to its task file (`<task name>.log`); a failed task prints its own last `bie_mpi` line. A worker
-that dies takes only its running task with it: the tasks it had not started go to a new worker.
+that dies takes only its running task with it: the tasks it had not started go to the next worker.
 SIGTERM / SIGINT to the runner stops its workers too (each is its own process group: mpirun and its
 ranks), then the runner exits with 128 + signal.
 """
@@ -19,8 +19,8 @@ import time
 
 from ...runtime import signals
 from .estimate import START, task_seconds
-from .spec import (FRICTION_KEY, MARK, SweepError, expand_ids, id_ranges, label, spec_case, task_name, task_path,
-                   tasks)
+from .pool import task_pools
+from .spec import FRICTION_KEY, MARK, SweepError, expand_ids, id_ranges, label, task_name, task_path, tasks
 from .status import DONE, task_state
 
 # Seconds a stopped worker's process group gets after SIGTERM before SIGKILL.
@@ -52,44 +52,38 @@ def _eta(done_est, done_wall, todo_est, running, jobs):
     return rate * (todo_est + running / 2) / jobs
 
 
-def chunks_by_cost(spec, base, todo, jobs, seconds):
-    """The workers' shares: the tasks grouped by their petsc_options (a worker starts PETSc once), each
-    group dealt to at most `jobs` workers longest first, each task to the least loaded by the estimated
-    `seconds` {task: s} (greedy LPT), in task order within a worker (consecutive tasks share a mesh:
-    app.sweep.tasks.StaticRows). The seed sweep's task times (fourth stop), two workers: 302.6 / 307.5 s
-    dealt so, 295.3 / 314.9 s round-robin; the fifth stop's 280.7 / 296.7 s, the cost model's error on single
-    tasks (docs/performance.md, "The seed sweep")."""
-    first = next((f for f in spec[FRICTION_KEY] if f is not None), None)
-    groups = {}
-    for t, p in todo:
-        groups.setdefault(spec_case(spec, base, p, first)["petsc_options"], []).append((t, p))
-    out = []
-    for group in groups.values():
-        n = min(jobs, len(group))
-        shares, load = [[] for _ in range(n)], [0.0] * n
-        for t, p in sorted(group, key=lambda tp: (-seconds[tp[0]], tp[0])):
-            w = load.index(min(load))
-            shares[w].append((t, p))
-            load[w] += seconds[t]
-        out += [sorted(c, key=lambda tp: tp[0]) for c in shares]
-    return out
-
-
 class Worker:
-    """One `sweep task SPEC IDS` process group; a thread feeds its output lines to the runner's queue."""
+    """One `sweep task SPEC IDS --feed` process group, fed its tasks one at a time from its pool on its
+    standard input (IDS: those it may be given); a thread feeds its output lines to the runner's queue."""
 
-    def __init__(self, spec_path, spec, folder, chunk, ranks, force, events, env=None):
-        self.spec, self.folder, self.params = spec, folder, dict(chunk)
-        self.left = [t for t, _ in chunk]                 # not yet ended
+    def __init__(self, spec_path, spec, folder, pool, ranks, force, events, env=None):
+        self.spec, self.folder, self.pool, self.params = spec, folder, pool, {}
+        self.left, self.last, self.ran = [], None, 0     # fed and not yet ended; the last one fed; started
         self.current, self.log, self.pending, self.closing = None, None, [], None
         mpirun = os.environ.get("BIE_MPIRUN", "mpirun")
-        ids = id_ranges(self.left)
-        cmd = [mpirun, "-n", str(ranks), sys.executable, "-m", "bie_mpi.sweep", "task", spec_path, ids]
+        cmd = [mpirun, "-n", str(ranks), sys.executable, "-m", "bie_mpi.sweep", "task", spec_path,
+               id_ranges(sorted(t for t, _ in pool.left)), "--feed"]
         if force:
             cmd.append("--force")
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                     start_new_session=True, bufsize=1, env=env)
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     text=True, start_new_session=True, bufsize=1, env=env)
         threading.Thread(target=self._read, args=(events,), daemon=True).start()
+        self.feed()
+
+    def feed(self):
+        """The worker's next task from its pool (TaskPool.take) on its input; with the pool empty, its input
+        closed: it ends after its current task."""
+        try:
+            if not self.pool:
+                self.proc.stdin.close()
+                return
+            task_id, params = self.pool.take(self.last)
+            self.params[task_id], self.last = params, task_id
+            self.left.append(task_id)
+            self.proc.stdin.write(f"{task_id}\n")
+            self.proc.stdin.flush()
+        except OSError:                 # it has died: its end of output says so (handle_output)
+            pass
 
     def _read(self, events):
         for line in self.proc.stdout:
@@ -104,6 +98,7 @@ class Worker:
         path = self.log_path(task_id)
         os.makedirs(os.path.dirname(path), exist_ok=True)
         self.current, self.log, self.t0 = task_id, open(path, "w"), time.perf_counter()
+        self.ran += 1
         self.log.writelines(self.pending)
         self.pending = []
         self.log.flush()
@@ -161,20 +156,22 @@ def _stop(workers):
             w.proc.wait()
 
 
-def handle_output(w, line, workers, chunks, finished):
-    """One line of worker w's output (None: it ended): a task's start or end, or a line of its log.
-    A worker that ended with tasks left died in one: that task failed, the rest go to a new worker."""
+def handle_output(w, line, workers, finished):
+    """One line of worker w's output (None: it ended): a task's start or end (then its next task fed), or a
+    line of its log. A worker that ended with a task left died in it: that task failed; a task fed but not
+    started goes back to the pool, unless the worker never started one (it cannot start: the task fails)."""
     if line is None:
         rc = w.proc.wait()
         workers.remove(w)
         _settle(w, finished)
         if w.left:
+            if w.current is None and w.ran:
+                w.pool.give_back(w.left[0], w.params[w.left[0]])
+                return
             if w.current is None:                              # before its first task
                 w.start(w.left[0])
             w.end(rc or 1)
             _settle(w, finished)
-            if w.left:
-                chunks.insert(0, [(t, w.params[t]) for t in w.left])
         return
     mark = line.find(MARK)                                     # (mpirun may put a colour reset before it)
     if mark < 0:
@@ -188,6 +185,7 @@ def handle_output(w, line, workers, chunks, finished):
         done = w.end(int(rc[0]))
         if done:
             finished(*done, w)
+        w.feed()
 
 
 def _settle(w, finished):
@@ -205,9 +203,10 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
     # a worker starts once: its tasks after the first do not pay the start-up
     meshes = {}
     est = {t: task_seconds(spec, base, p, ranks, meshes) - START for t, p in todo}
-    chunks = chunks_by_cost(spec, base, todo, jobs, est)
+    pools = task_pools(spec, base, todo, est)
+    starts = max(min(jobs, len(todo)), len(pools))
     print(f"bie_mpi.sweep: {len(selected)} tasks, {len(todo)} to run, {jobs} at a time on {ranks} rank(s); "
-          f"estimate {_clock((sum(est.values()) + START * len(chunks)) / jobs)}", flush=True)
+          f"estimate {_clock((sum(est.values()) + START * starts) / jobs)}", flush=True)
     events, workers, failed, n_done, t0 = queue.Queue(), [], [], 0, time.perf_counter()
     done_est = done_wall = 0.0
     signals.install_signal_handlers()
@@ -216,7 +215,7 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
         nonlocal n_done, done_est, done_wall
         n_done += 1
         done_est, done_wall = done_est + est[task_id], done_wall + wall
-        todo_est = sum(est[t] for c in chunks for t, _ in c) + sum(est[t] for x in workers for t in x.left)
+        todo_est = sum(est[t] for p in pools for t, _ in p.left) + sum(est[t] for x in workers for t in x.left)
         left = _eta(done_est, done_wall, todo_est, sum(est[x.current] for x in workers if x.current is not None), jobs)
         line = (_failure(task_id, rc, wall, w.log_path(task_id)) if rc else
                 f"task {task_id} done in {wall:.1f} s: {_summary(spec, folder, w.params[task_id])}")
@@ -226,17 +225,19 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
             failed.append(task_id)
 
     try:
-        while chunks or workers:
-            while chunks and len(workers) < jobs:
-                workers.append(Worker(spec_path, spec, folder, chunks.pop(0), ranks, force, events, worker_env(jobs, ranks)))
+        while any(pools) or workers:
+            pool = next((p for p in pools if p), None)
+            while pool is not None and len(workers) < jobs:
+                workers.append(Worker(spec_path, spec, folder, pool, ranks, force, events, worker_env(jobs, ranks)))
+                pool = next((p for p in pools if p), None)
             try:
-                handle_output(*events.get(timeout=0.2), workers, chunks, finished)
+                handle_output(*events.get(timeout=0.2), workers, finished)
             except queue.Empty:
                 pass
     except signals.Interrupted as exc:
         _stop(workers)
-        running = len(workers)
-        not_started = sum(len(w.left) for w in workers) - running + sum(len(c) for c in chunks)
+        running = sum(1 for w in workers if w.current is not None)
+        not_started = sum(len(w.left) for w in workers) - running + sum(len(p) for p in pools)
         print(f"bie_mpi.sweep: error: stopped by {exc}; {running} running task(s) stopped, "
               f"{not_started} not started", file=sys.stderr, flush=True)
         return exc.exit_status

@@ -235,12 +235,17 @@ def _runnable(spec, case, mesh, task_id):
     return None
 
 
+def geometry(case):
+    """What a resolved case's mesh depends on: (aspect, mesh section, symmetry)."""
+    return case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()), case["solver"]["symmetry"]
+
+
 def mesh_of(case, meshes):
-    """The mesh of a resolved case, built once per geometry (aspect, mesh section, symmetry) in `meshes`."""
-    geometry = (case["crack"]["b"] / case["crack"]["a"], tuple(case["mesh"].values()), case["solver"]["symmetry"])
-    if geometry not in meshes:
-        meshes[geometry] = meshmod.build(case)
-    return meshes[geometry]
+    """The mesh of a resolved case, built once per geometry in `meshes`."""
+    key = geometry(case)
+    if key not in meshes:
+        meshes[key] = meshmod.build(case)
+    return meshes[key]
 
 
 def _check_tasks(spec, base, todo):

@@ -1,56 +1,88 @@
 """app.sweep.runner in process: the worker's output cut into the tasks' logs at its start/end lines, a
-failed task's late stderr line (forwarded apart from stdout) kept in its log before its summary, and a
-worker that dies in a task failing that task only; the tasks dealt to the workers by their estimated cost."""
+failed task's late stderr line (forwarded apart from stdout) kept in its log before its summary, a
+worker that dies in a task failing that task only, each worker fed its next task as it ends one: the
+longest left on its mesh, else the longest left."""
 from pathlib import Path
 
-from bie_mpi.app.sweep.runner import Worker, chunks_by_cost, handle_output
+from bie_mpi.app.sweep.pool import TaskPool, task_pools
+from bie_mpi.app.sweep.runner import Worker, handle_output
 from bie_mpi.app.sweep.spec import MARK
+
+
+class _Input:
+    """A worker's standard input: the lines written, and whether it was closed."""
+    def __init__(self):
+        self.lines, self.closed = [], False
+
+    def write(self, text):
+        self.lines.append(text)
+
+    def flush(self):
+        pass
+
+    def close(self):
+        self.closed = True
 
 
 class _Proc:
     def __init__(self, rc):
-        self.rc = rc
+        self.rc, self.stdin = rc, _Input()
 
     def wait(self):
         return self.rc
 
 
-def _worker(tmp_path, ids, rc):
-    """A Worker as the runner holds one, without its process (the lines are fed by hand)."""
+def _worker(tmp_path, ids, rc, seconds=None):
+    """A Worker as the runner holds one, fed from a pool of `ids` (estimates: `seconds`, by default longest
+    first in id order; one mesh), without its process (its output lines are given by hand)."""
+    seconds = seconds or {t: -float(t) for t in ids}
     w = Worker.__new__(Worker)
-    w.params = {t: {} for t in ids}
-    w.left, w.current, w.log, w.pending, w.closing = list(ids), None, None, [], None
+    w.pool = TaskPool([(t, {}) for t in ids], seconds, {t: 0 for t in ids})
+    w.params, w.left, w.last, w.ran = {}, [], None, 0
+    w.current, w.log, w.pending, w.closing = None, None, [], None
     w.proc = _Proc(rc)
     w.log_path = lambda t: str(tmp_path / f"{t}.log")
+    w.feed()
     return w
 
 
 def _feed(w, lines):
-    """(finished calls as (task, rc, the task's log when it was reported), the chunks given back)."""
-    calls, workers, chunks = [], [w], []
+    """Finished calls as (task, rc, the task's log when it was reported)."""
+    calls, workers = [], [w]
 
     def finished(task_id, wall, rc, worker):
         calls.append((task_id, rc, open(worker.log_path(task_id)).read()))
 
     for line in lines:
-        handle_output(w, line, workers, chunks, finished)
-    return calls, chunks
+        handle_output(w, line, workers, finished)
+    return calls
 
 
 def test_a_failed_tasks_late_error_line_is_in_its_log_and_summary(tmp_path):
     w = _worker(tmp_path, [0, 1], rc=1)
-    calls, chunks = _feed(w, [f"{MARK} 0 start\n", "bie_mpi: working\n", f"{MARK} 0 end 1\n",
-                              "bie_mpi.sweep: error: late\n", f"{MARK} 1 start\n", "bie_mpi: two\n",
-                              f"\x1b[0m{MARK} 1 end 0\n", None])
+    calls = _feed(w, [f"{MARK} 0 start\n", "bie_mpi: working\n", f"{MARK} 0 end 1\n",
+                      "bie_mpi.sweep: error: late\n", f"{MARK} 1 start\n", "bie_mpi: two\n",
+                      f"\x1b[0m{MARK} 1 end 0\n", None])
     assert calls == [(0, 1, "bie_mpi: working\nbie_mpi.sweep: error: late\n"), (1, 0, "bie_mpi: two\n")]
-    assert chunks == [] and w.left == []
+    assert w.left == [] and w.proc.stdin.lines == ["0\n", "1\n"] and w.proc.stdin.closed
 
 
-def test_a_worker_dying_in_a_task_fails_it_and_gives_back_the_rest(tmp_path):
+def test_a_worker_dying_in_a_task_fails_it_and_leaves_the_rest_in_the_pool(tmp_path):
     w = _worker(tmp_path, [3, 4, 5], rc=137)
-    calls, chunks = _feed(w, [f"{MARK} 3 start\n", f"{MARK} 3 end 0\n", f"{MARK} 4 start\n", "killed\n", None])
+    calls = _feed(w, [f"{MARK} 3 start\n", f"{MARK} 3 end 0\n", f"{MARK} 4 start\n", "killed\n", None])
     assert calls == [(3, 0, ""), (4, 137, "killed\n")]
-    assert chunks == [[(5, {})]]
+    assert w.pool.left == [(5, {})] and not w.proc.stdin.closed
+
+
+def test_a_task_fed_to_a_worker_that_dies_between_tasks_goes_back(tmp_path):
+    """Fed but not started: back to the pool when the worker had run a task (it ended between two); failed when
+    it had run none (it cannot start: a new worker would fail the same way)."""
+    w = _worker(tmp_path, [3, 4], rc=1)
+    assert _feed(w, [f"{MARK} 3 start\n", f"{MARK} 3 end 0\n", None]) == [(3, 0, "")]
+    assert w.pool.left == [(4, {})]
+    w = _worker(tmp_path, [3, 4], rc=1)
+    assert _feed(w, ["ImportError: no petsc4py\n", None]) == [(3, 1, "ImportError: no petsc4py\n")]
+    assert w.pool.left == [(4, {})]
 
 
 def test_workers_share_the_cores_as_blas_threads(monkeypatch):
@@ -76,16 +108,26 @@ def test_several_workers_are_not_bound_to_the_same_core(monkeypatch):
     assert "OMPI_MCA_hwloc_base_binding_policy" not in worker_env(1, 2, cores=2)
 
 
-def test_tasks_are_dealt_longest_first_to_the_least_loaded_worker():
-    """Greedy LPT on the estimates: every task once, each worker's in task order, the loads within the
-    longest task of each other; round-robin would give 10 + 1 + 1 against 9 + 1 here."""
+def test_a_worker_is_fed_the_longest_task_left_on_its_mesh_then_the_longest_left():
+    """TaskPool.take: the longest by the estimates on the mesh of the worker's last task, then the longest of
+    any mesh; every task once. Two workers taking as they free up end within the shortest task of each other,
+    the two long tasks taken first (last, they would leave one worker 3 units after the other)."""
+    seconds = {0: 1.0, 1: 5.0, 2: 3.0, 3: 4.0, 4: 2.0}
+    pool = TaskPool([(t, {}) for t in seconds], seconds, {0: "a", 1: "a", 2: "a", 3: "b", 4: "b"})
+    assert [t for t, _ in (pool.take(), pool.take(1), pool.take(2), pool.take(0), pool.take(0))] == [1, 2, 0, 3, 4]
+    assert not pool
+    times = {0: 12.0, 1: 9.0, **{t: 1.0 for t in range(2, 22)}}
+    pool, clocks, last = TaskPool([(t, {}) for t in times], times, {t: t % 2 for t in times}), [0.0, 0.0], [None, None]
+    while pool:
+        w = clocks.index(min(clocks))                 # the worker that frees up first asks
+        last[w] = pool.take(last[w])[0]
+        clocks[w] += times[last[w]]
+    assert abs(clocks[0] - clocks[1]) <= min(times.values())
+
+
+def test_the_pools_group_the_tasks_by_their_petsc_options():
+    """A worker starts PETSc once: one pool per petsc_options (one for the seed sweep), every task in one."""
     from bie_mpi.app.sweep.spec import check_spec
     spec, base, _, todo = check_spec(str(Path(__file__).parents[3] / "jobs" / "seed_figs.yaml"))
-    todo = todo[:5]
-    seconds = dict(zip([t for t, _ in todo], [10.0, 9.0, 1.0, 1.0, 1.0]))
-    chunks = chunks_by_cost(spec, base, todo, 2, seconds)
-    assert sorted(t for c in chunks for t, _ in c) == [t for t, _ in todo]
-    assert all([t for t, _ in c] == sorted(t for t, _ in c) for c in chunks)
-    loads = sorted(sum(seconds[t] for t, _ in c) for c in chunks)
-    assert loads == [11.0, 11.0]
-    assert len(chunks_by_cost(spec, base, todo[:1], 4, seconds)) == 1
+    pools = task_pools(spec, base, todo[:5], {t: 1.0 for t, _ in todo[:5]})
+    assert len(pools) == 1 and sorted(t for t, _ in pools[0].left) == [t for t, _ in todo[:5]]
