@@ -15,6 +15,7 @@ Neighbouring rings share every vertex of their common curve (elements are polygo
 The quadrant mesh is mirrored in x1 = 0 and x2 = 0; image s of quadrant element i is full element
 s·n_quarter + i, s = 0 (identity), 1 (x1 → −x1), 2 (both), 3 (x2 → −x2).
 """
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,8 +91,10 @@ def front_arclength_params(n_pieces, aspect, beta0=0.0, beta1=np.pi / 2, grading
     return np.interp(np.linspace(0.0, s[-1], n_pieces + 1), s, fine)
 
 
+@functools.lru_cache(maxsize=64)
 def perimeter(aspect):
-    """Arc length of the whole front (units of a)."""
+    """Arc length of the whole front (units of a); kept per aspect (a sweep's spec check asks once per
+    task and friction value: 388 times, 0.3 s, for the seed sweep)."""
     beta = np.linspace(0.0, np.pi / 2, 20001)
     speed = np.sqrt(np.sin(beta) ** 2 + (aspect * np.cos(beta)) ** 2)
     return 4.0 * np.trapz(speed, beta)
