@@ -14,16 +14,22 @@ at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for 
       miss is 0.010 % against a bar of 0.004 % where the step happened to be 0.001 %, below the loop's term.
   mesh and closure: the loop on 2K harmonics again, on a mesh with n_front × MESH_FACTOR (rounded up to a
       multiple of 4; its own harmonics assembled by the same min_ppw, so more of them) and contact.closure_from
-      about doubled (config.refined_case: 13 → 25, the edge closure by order starting higher):
-          e_h = |R(n_front·4/3, 2K) − R(n_front, 2K)| / (1 − (3/4)^p),  p = MESH_RATE[mesh.element].
+      about doubled (config.refined_case: 13 → 25, the edge closure by order starting higher), R_f; and on that
+      mesh with the run's mesh's closed harmonics held on the closure (HarmonicSet.closing: the same
+      factorisations, the extra ones unused), R_held. Each step is counted, so that they cannot cancel:
+          e_h = (|R_held − R(n_front, 2K)| + |R_f − R_held|) / (1 − (3/4)^p),  p = MESH_RATE[mesh.element].
+      The elements' step and the closure's had opposite signs where the bar of version 2, |R_f − R(2K)|/(1 − …),
+      missed (penny, k2a 6, kτ 0.3, K_II: −0.175 % and +0.195 %, a bar of 0.14 % against +0.33 % on n_front
+      × 16/9; benchmarks/mesh_rate.py, benchmarks/results/mesh_rate.json).
       The step is taken at 2K, not K, so that e_K + e_h bound the run refined in both knobs at once
       (|R(fine, 2K) − R| ≤ step_K + step_h): at K the two single steps can both vanish while the joint one
       does not (penny, k2a 5, kτ 0.3 at K = 64: steps 0.0000 and −0.00005, together −0.0004;
       benchmarks/results/error_check_64.json against error_check_cross.json).
-      The two knobs are one here because the closure threshold is a number of elements per wavelength:
+      The two knobs are one refinement because the closure threshold is a number of elements per wavelength:
       a finer mesh assembles harmonics the coarse one closes. The rates are the slowest measured:
       piecewise constants converge like h^0.7–1 (README, "Refinement"); for the √-weighted families,
-      h³ without contact, but with friction their steps are dominated by the closure (§7): 1.
+      h³ without contact, but with friction their elements' steps at a held closure shrink by 0.46–1.0 per
+      refinement at most points and grew at 3 of 24 (k2a 3–6, mesh_rate.json): 1.
   projection loop: it stops at the residual contact.tol, not at the fixed point:
           e_tol = LOOP_FACTOR · tol · |R|.
       Measured over the 488 friction results of the seed sweep (64 harmonics from k2a 0.8): tol 3e-5 against
@@ -48,9 +54,9 @@ MESH_RATE = {"constant": 0.7, "sqrt_constant": 1.0, "sqrt_quadratic": 1.0}
 NAMES = ("KII_max_over_static_beta0", "KIII_max_over_static_beta90")
 
 
-def peak(st, grid, state):
-    """(R at β = 0, R at 90°) of one loop's state (rank 0)."""
-    return np.array(st.peak_at_front(grid, st.sif(state["du_hat"], grid.orders)))
+def peak(st, grid, state, closed=None):
+    """(R at β = 0, R at 90°) of one loop's state (rank 0); closed: its orders on the closure (default: the mesh's)."""
+    return np.array(st.peak_at_front(grid, st.sif(state["du_hat"], grid.orders, closed=closed)))
 
 
 def recorded(sif_attrs):
@@ -58,11 +64,22 @@ def recorded(sif_attrs):
     return np.array([sif_attrs[name] for name in NAMES])
 
 
-def _loops(st, grid, hset, strengths, comm):
+def _loops(st, grid, hset, strengths, comm, closed=None):
     """(R, converged) of every friction strength on one set of harmonics, the loops in lockstep
-    (friction.solve_many; rank 0; None elsewhere)."""
+    (friction.solve_many; rank 0; None elsewhere); closed: the set's orders on the closure (default: the mesh's)."""
     states = friction.solve_many(hset, grid, st.n, strengths, st.case["contact"], comm, lambda m: None)
-    return [(peak(st, grid, s), bool(s["converged"])) if comm.rank == 0 else None for s in states]
+    return [(peak(st, grid, s, closed), bool(s["converged"])) if comm.rank == 0 else None for s in states]
+
+
+def _held(st, fine, grid, hset, strengths, comm):
+    """(R, converged) per strength on the finer mesh with the run's mesh's closure (HarmonicSet.closing: the
+    harmonics only the finer mesh resolves back on the closure, its factorisations shared), or None when
+    the finer mesh assembles no more harmonics than the run's."""
+    held = st.closed_orders(grid.orders)
+    view = hset.closing(held, fine.operator, fine.case["contact"]["step"] * grid.rate)
+    if len(view.resolved) == len(hset.resolved):
+        return None
+    return _loops(fine, grid, view, strengths, comm, closed=[grid.orders[j] for j in view.closure])
 
 
 def mesh_divisor(element):
@@ -91,25 +108,27 @@ def estimate(st, grid, hset, strengths, results, comm, log=None):
             f"({fine.n} points)")
     grid_f, hset_f = fine.contact_set(comm)
     r_fine = _loops(fine, grid_f, hset_f, strengths, comm)
+    r_held = _held(st, fine, grid_f, hset_f, strengths, comm) or r_fine
     assembled = (assembled, len(hset_f.resolved))
     hset_f.destroy()
     if comm.rank != 0:
         return []
     out = []
-    for r, (rd, ok_d), (rf, ok_f) in zip(results, r_double, r_fine):
+    for r, (rd, ok_d), (rf, ok_f), (rh, ok_h) in zip(results, r_double, r_fine, r_held):
         e_k = HARMONIC_FACTOR * np.abs(rd - r)
-        e_h = np.abs(rf - rd) / mesh_divisor(st.case["mesh"]["element"])
+        e_h = (np.abs(rh - rd) + np.abs(rf - rh)) / mesh_divisor(st.case["mesh"]["element"])
         e_tol = LOOP_FACTOR * c["tol"] * np.abs(r)
         rate = MESH_RATE[st.case["mesh"]["element"]]
         attrs = {"error_method": f"refine: {HARMONIC_FACTOR:g} x the step to {double} harmonics (the run's on the same rows); "
-                                 f"then n_front {fine.case['mesh']['n_front']} with its own closure threshold (rate {rate:g}) at {double}; "
+                                 f"then n_front {fine.case['mesh']['n_front']} at {double}, |the elements' step| (the run's closure) + "
+                                 f"|the closure's step| (its own threshold), rate {rate:g}; "
                                  f"{LOOP_FACTOR:g} x tol for the loop",
-                 "error_assembled_harmonics": np.array(assembled), "error_loops_converged": ok_d and ok_f,
+                 "error_assembled_harmonics": np.array(assembled), "error_loops_converged": ok_d and ok_f and ok_h,
                  "error_estimate_version": config.ESTIMATE_VERSION}
         for i, name in enumerate(NAMES):
             attrs.update({f"{name}_error": float(e_k[i] + e_h[i] + e_tol[i]), f"{name}_error_harmonics": float(e_k[i]),
                           f"{name}_error_mesh_closure": float(e_h[i]), f"{name}_error_loop": float(e_tol[i]),
-                          f"{name}_refined_mesh": float(rf[i]),
+                          f"{name}_refined_mesh": float(rf[i]), f"{name}_refined_mesh_run_closure": float(rh[i]),
                           f"{name}_double_harmonics": float(rd[i])})
         out.append(attrs)
     return out

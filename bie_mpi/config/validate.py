@@ -96,9 +96,10 @@ def _resolve_auto(case, as_contact):
 # contact.error_estimate: refine refines the mesh by this factor in n_front (app.estimate).
 REFINE_FACTOR = 4.0 / 3.0
 # The version of contact.error_estimate: refine that a task file's bars were made by (attribute
-# error_estimate_version; absent: 1). 1 stepped the mesh at the run's K harmonics, 2 at 2K (refined_case).
+# error_estimate_version; absent: 1). 1 stepped the mesh at the run's K harmonics, 2 at 2K (refined_case),
+# 3 splits that step into the elements' (the run's closure held) and the closure's, each counted (app.estimate).
 # A sweep task whose bars an earlier version made is stale (app.sweep.status): same case, other bars.
-ESTIMATE_VERSION = 2
+ESTIMATE_VERSION = 3
 
 
 def refined_n_front(n_front, factor=REFINE_FACTOR):

@@ -106,7 +106,7 @@ class HarmonicSet:
         shifts[j] = γ λ_k added to the diagonal of harmonic j; closed: the orders on the closure; free: also factorise H_1 itself
         (the no-contact problem) from the same assembled block; reuse: another HarmonicSet of the same
         operators whose assembled rows serve the orders both hold (factorised anew with these shifts)."""
-        self.comm, self.orders, self.n_el = comm, [int(k) for k in orders], n_el
+        self.comm, self.orders, self.n_el, self.viewed = comm, [int(k) for k in orders], n_el, False
         ops = {j: operator_for(k) for j, k in enumerate(self.orders)}
         closed = set(closed)
         self.resolved = [j for j in ops if self.orders[j] not in closed]
@@ -186,6 +186,22 @@ class HarmonicSet:
                 y[j], hy[j] = a, b
         return y, hy
 
+    def closing(self, orders, operator_for, shifts):
+        """This set with the assembled harmonics of `orders` on the closure too: a view sharing the others'
+        factorisations (nothing assembled or factorised; destroying it frees nothing: destroy this set). The
+        error estimate's finer mesh with the run's closed harmonics (app.estimate: the elements' step alone)."""
+        view = HarmonicSet.__new__(HarmonicSet)
+        more = [j for j in self.resolved if self.orders[j] in set(orders)]
+        view.__dict__.update(self.__dict__, viewed=True, free_system=None, resolved=[j for j in self.resolved if j not in more],
+                             mine=[j for j in self.mine if j not in more],
+                             systems={j: s for j, s in self.systems.items() if j not in more})
+        view.closure = {**self.closure, **{j: ImpedanceSystem(operator_for(self.orders[j]).impedance(), complex(shifts[j]))
+                                           for j in more}}
+        view.closure = dict(sorted(view.closure.items()))
+        view.closure_stack = ClosureStack(view.closure) if self.comm.rank == 0 else None
+        view._row = {j: n for n, j in enumerate(view.resolved)}
+        return view
+
     def solve_free(self, rhs):
         """H_1⁻¹ rhs (no contact) for rhs (2N,) given on rank 0; the solution on rank 0 (collective)."""
         rhs = self.comm.bcast(rhs, root=0)
@@ -206,6 +222,8 @@ class HarmonicSet:
             raise SolveError(errors[0])
 
     def destroy(self):
+        if self.viewed:
+            return
         for s in {id(s): s for s in list(self.systems.values()) + [self.free_system] if s is not None}.values():
             s.destroy()
         self.group.Free()

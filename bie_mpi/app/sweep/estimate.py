@@ -59,14 +59,17 @@ RATES = {"start": START, "assembly_dynamic": A_DYNAMIC, "assembly_static": A_STA
 
 def task_seconds_of(case, frictions, ranks=RANKS, mesh=None):
     """Seconds of one task whose case at its first friction value is `case` (the cost model above);
-    with contact.error_estimate: refine (app.estimate) plus the refined mesh's assembly and loops and
-    the loops on 2K harmonics with the assembly of the harmonics the run does not hold."""
+    with contact.error_estimate: refine (app.estimate) plus the refined mesh's assembly and loops (twice: its own
+    closure and the run's) and the loops on 2K harmonics with the assembly of the harmonics the run does not hold."""
     terms = cost_terms(case, frictions, ranks, mesh)
     seconds = sum(RATES[k] * v for k, v in terms.items())
     contact = [f for f in frictions if f is not None]
     if case["contact"] is not None and contact and case["contact"]["error_estimate"] == "refine":
         fine = cost_terms(config.refined_case(case), contact, ranks)
         seconds += sum(RATES[k] * v for k, v in fine.items() if k != "start")
+        # the loops on the refined mesh once more with the run's closure (no assembly; fewer harmonics solved:
+        # counted as many, an upper bound)
+        seconds += RATES["solve"] * fine["solve"] + RATES["element"] * fine["element"]
         double = cost_terms(config.doubled_harmonics(case), contact, ranks, mesh)
         seconds += RATES["solve"] * double["solve"] + RATES["element"] * double["element"]
         seconds += sum(RATES[k] * max(0.0, double[k] - terms[k]) for k in ("assembly_dynamic", "assembly_static"))

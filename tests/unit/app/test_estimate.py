@@ -1,7 +1,8 @@
 """bie_mpi.app.estimate: the error of a friction result from refining each knob is what it says it is.
 
-The estimate's two refined results (2K harmonics, the run's on the reused rows; then n_front × 4/3 on 2K) are compared with
-independent runs at those settings, and the written errors with the formulas of app.estimate."""
+The estimate's refined results (2K harmonics, the run's on the reused rows; then n_front × 4/3 on 2K, with its own closure
+and with the run's) are compared with independent runs at those settings, and the written errors with the formulas of
+app.estimate."""
 import os
 
 import numpy as np
@@ -24,6 +25,24 @@ def _run(**extra):
     return bie_mpi.solve(FRICTION, overrides={**SMALL, **extra}, comm=MPI.COMM_SELF)
 
 
+def _held_run(est):
+    """R on the estimate's finer mesh at 2K with the run's mesh's closed harmonics, built apart (its own assembly)."""
+    from bie_mpi.app.setting import Setting
+    from bie_mpi.solvers import friction
+    from bie_mpi.solvers.harmonics import HarmonicSet
+    run, fine = Setting(est.case), Setting(config.refined_case(est.case))
+    c = fine.case["contact"]
+    grid = friction.TimeGrid(friction.odd_orders(c["harmonics"]))
+    held = run.closed_orders(grid.orders)
+    assert held and held != fine.closed_orders(grid.orders)      # the finer mesh does assemble more here
+    hset = HarmonicSet(MPI.COMM_SELF, fine.operator, fine.n, grid.orders, c["step"] * grid.rate, held)
+    try:
+        states = friction.solve_many(hset, grid, fine.n, [fine.g], c, MPI.COMM_SELF, lambda m: None)
+        return estimate.peak(fine, grid, states[0], held)
+    finally:
+        hset.destroy()
+
+
 @pytest.fixture(scope="module")
 def runs():
     refined_n = config.refined_n_front(SMALL["mesh.n_front"])
@@ -37,6 +56,9 @@ def test_refined_results_equal_independent_runs(runs):
     for i, name in enumerate(estimate.NAMES):
         assert abs(a[f"{name}_double_harmonics"] - double.peak_ratios[i]) < SAME_TOL
         assert abs(a[f"{name}_refined_mesh"] - fine.peak_ratios[i]) < SAME_TOL
+    held = _held_run(est)
+    for i, name in enumerate(estimate.NAMES):
+        assert abs(a[f"{name}_refined_mesh_run_closure"] - held[i]) < SAME_TOL
     assert a["error_loops_converged"]
     assert a["error_estimate_version"] == config.ESTIMATE_VERSION
 
@@ -47,7 +69,8 @@ def test_errors_follow_the_formulas(runs):
     for i, name in enumerate(estimate.NAMES):
         r = est.peak_ratios[i]
         e_k = estimate.HARMONIC_FACTOR * abs(a[f"{name}_double_harmonics"] - r)
-        e_h = (abs(a[f"{name}_double_harmonics"] - a[f"{name}_refined_mesh"])
+        held = a[f"{name}_refined_mesh_run_closure"]          # each step counted: no cancellation
+        e_h = ((abs(held - a[f"{name}_double_harmonics"]) + abs(a[f"{name}_refined_mesh"] - held))
                / (1 - (3 / 4) ** estimate.MESH_RATE["sqrt_quadratic"]))
         assert np.isclose(a[f"{name}_error_harmonics"], e_k, rtol=1e-12, atol=0)
         assert np.isclose(a[f"{name}_error_mesh_closure"], e_h, rtol=1e-12, atol=0)

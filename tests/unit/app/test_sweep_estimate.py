@@ -1,5 +1,6 @@
 """bie_mpi.app.sweep.estimate: a task with contact.error_estimate: refine costs its own run, the refined
-mesh's assembly and loops, and the loops on 2K harmonics with the assembly of those the run does not hold."""
+mesh's assembly and loops (the loops twice: its own closure and the run's), and the loops on 2K harmonics
+with the assembly of those the run does not hold."""
 import pytest
 
 from bie_mpi.app.sweep import estimate as est
@@ -15,6 +16,7 @@ def test_refine_adds_the_refined_mesh_and_the_doubled_harmonics():
     fine = est.cost_terms(refined_case(plain), FRICTIONS[1:])
     double = est.cost_terms(doubled_harmonics(plain), FRICTIONS[1:])
     extra = (sum(est.RATES[k] * v for k, v in fine.items() if k != "start")
+             + est.RATES["solve"] * fine["solve"] + est.RATES["element"] * fine["element"]
              + est.RATES["solve"] * double["solve"] + est.RATES["element"] * double["element"]
              + sum(est.RATES[k] * max(0.0, double[k] - terms[k]) for k in ("assembly_dynamic", "assembly_static")))
     assert est.task_seconds_of(refine, FRICTIONS) == pytest.approx(est.task_seconds_of(plain, FRICTIONS) + extra, rel=1e-12)

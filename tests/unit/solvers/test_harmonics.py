@@ -81,6 +81,29 @@ def test_apply_equals_direct_solves_and_closure():
         hset.destroy()
 
 
+def test_closing_is_the_set_with_more_harmonics_on_the_closure():
+    """HarmonicSet.closing: the harmonics named go to the closure (as a set built with them closed has them),
+    the others are solved by the shared factorisations (the same numbers as the set's), and destroying the
+    view frees nothing the set holds."""
+    st = _setting(K2A)
+    grid, shifts, hset = _set(st)
+    _, _, fewer = _set(st, min_ppw=15.0)                # k = 1, 3 resolved (57, 19 per wavelength)
+    try:
+        view = hset.closing([grid.orders[2]], st.operator, shifts)
+        assert view.resolved == fewer.resolved == [0, 1] and sorted(view.closure) == sorted(fewer.closure)
+        rhs = _rhs(st, HARMONICS, seed=3)
+        (y, hy), (y_set, hy_set), (y_new, hy_new) = view.apply(rhs), hset.apply(rhs), fewer.apply(rhs)
+        np.testing.assert_array_equal(y[:2], y_set[:2])
+        np.testing.assert_array_equal(hy[:2], hy_set[:2])
+        np.testing.assert_allclose(y[2:], y_new[2:], rtol=CLOSURE_TOL, atol=0)
+        np.testing.assert_allclose(hy[2:], hy_new[2:], rtol=CLOSURE_TOL, atol=0)
+        view.destroy()
+        np.testing.assert_array_equal(hset.apply(rhs)[0], y_set)
+    finally:
+        hset.destroy()
+        fewer.destroy()
+
+
 def test_every_harmonic_unresolved_takes_the_closure():
     """min_ppw above every harmonic's resolution: nothing assembled, the closure for all."""
     st = _setting(K2A)
