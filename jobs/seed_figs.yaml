@@ -7,7 +7,7 @@
 # mostly the edge closure of the harmonics the mesh cannot assemble (README, "The error of a friction result").
 #   python -m bie_mpi.sweep list jobs/seed_figs.yaml --dry-run
 #   python -m bie_mpi.sweep run jobs/seed_figs.yaml --jobs 2 --ranks 1      (or jobs/sweep.sbatch)
-# Two one-rank workers: 4:38-5:08 on this 2-core machine (7:08 for one 2-rank worker at the fourth stop), the same numbers
+# Two one-rank workers, fed a task at a time: 4:21-4:55 on this 2-core machine (7:08 for one 2-rank worker at the fourth stop), the same numbers
 # (README, "Parameter sweeps").
 #   python -m bie_mpi.sweep merge jobs/seed_figs.yaml results/seed_figs.h5
 #   python postprocess/figs3to6.py results/seed_figs.h5

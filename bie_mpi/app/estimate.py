@@ -28,8 +28,9 @@ at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for 
       The two knobs are one refinement because the closure threshold is a number of elements per wavelength:
       a finer mesh assembles harmonics the coarse one closes. The rates are the slowest measured:
       piecewise constants converge like h^0.7–1 (README, "Refinement"); for the √-weighted families,
-      h³ without contact, but with friction their elements' steps at a held closure shrink by 0.46–1.0 per
-      refinement at most points and grew at 3 of 24 (k2a 3–6, mesh_rate.json): 1.
+      h³ without contact, but with friction their elements' steps at a held closure shrank by 0.02–0.87 per
+      refinement at 18 of 24 results, stayed (0.99–1.04) at 3 and grew (1.74–1.86) at 3 (k2a 3–6,
+      mesh_rate.json; pre-asymptotic, the steps ≤ 0.24 %): 1.
   projection loop: it stops at the residual contact.tol, not at the fixed point:
           e_tol = LOOP_FACTOR · tol · |R|.
       Measured over the 488 friction results of the seed sweep (64 harmonics from k2a 0.8): tol 3e-5 against
