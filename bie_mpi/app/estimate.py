@@ -16,7 +16,9 @@ at level x taken as |R(x) − R(x')| / (1 − (x/x')^p) (Richardson's bound for 
       multiple of 4; its own harmonics assembled by the same min_ppw, so more of them) and contact.closure_from
       about doubled (config.refined_case: 13 → 25, the edge closure by order starting higher), R_f; and on that
       mesh with the run's mesh's closed harmonics held on the closure (HarmonicSet.closing: the same
-      factorisations, the extra ones unused), R_held. Each step is counted, so that they cannot cancel:
+      factorisations, the extra ones unused; its loop started from the finer mesh's own final z, a nearby fixed
+      point: task 10 of the error-bar sweep 61/87 → 45/41 iterations, R within 1.3e-5), R_held. Each step is
+      counted, so that they cannot cancel:
           e_h = (|R_held − R(n_front, 2K)| + |R_f − R_held|) / (1 − (3/4)^p),  p = MESH_RATE[mesh.element].
       The elements' step and the closure's had opposite signs where the bar of version 2, |R_f − R(2K)|/(1 − …),
       missed (penny, k2a 6, kτ 0.3, K_II: −0.175 % and +0.195 %, a bar of 0.14 % against +0.33 % on n_front
@@ -41,6 +43,8 @@ converged (error_loops_converged: an estimate from a stopped loop is no estimate
 runs refined in every knob: benchmarks/error_check.py. Cost: one more loop per friction value on twice the harmonics (those the
 mesh resolves assembled), and one more on the finer mesh with its harmonics assembled, also on 2K (≈ 2–4× the run).
 """
+import time
+
 import numpy as np
 
 from .. import config
@@ -65,22 +69,29 @@ def recorded(sif_attrs):
     return np.array([sif_attrs[name] for name in NAMES])
 
 
-def _loops(st, grid, hset, strengths, comm, closed=None):
-    """(R, converged) of every friction strength on one set of harmonics, the loops in lockstep
-    (friction.solve_many; rank 0; None elsewhere); closed: the set's orders on the closure (default: the mesh's)."""
-    states = friction.solve_many(hset, grid, st.n, strengths, st.case["contact"], comm, lambda m: None)
-    return [(peak(st, grid, s, closed), bool(s["converged"])) if comm.rank == 0 else None for s in states]
+def _loops(st, grid, hset, strengths, comm, closed=None, log=None, what="", starts=None):
+    """(R, converged, final z) of every friction strength on one set of harmonics, the loops in lockstep
+    (friction.solve_many from `starts`; rank 0; None elsewhere); closed: the set's orders on the closure
+    (default: the mesh's). log: one line with the loops' iterations and seconds, naming them `what`."""
+    t0 = time.perf_counter()
+    states = friction.solve_many(hset, grid, st.n, strengths, st.case["contact"], comm, lambda m: None, starts)
+    if log and comm.rank == 0:
+        log(f"error estimate: {what}: iterations {[int(s['iterations']) for s in states]} in "
+            f"{time.perf_counter() - t0:.1f} s")
+    return [(peak(st, grid, s, closed), bool(s["converged"]), s["z"]) if comm.rank == 0 else None for s in states]
 
 
-def _held(st, fine, grid, hset, strengths, comm):
-    """(R, converged) per strength on the finer mesh with the run's mesh's closure (HarmonicSet.closing: the
+def _held(st, fine, grid, hset, strengths, comm, log=None, starts=None):
+    """(R, converged, z) per strength on the finer mesh with the run's mesh's closure (HarmonicSet.closing: the
     harmonics only the finer mesh resolves back on the closure, its factorisations shared), or None when
-    the finer mesh assembles no more harmonics than the run's."""
+    the finer mesh assembles no more harmonics than the run's. starts: the finer mesh's own loops' final z
+    (the two problems differ only in a few harmonics: the loop starts near its fixed point)."""
     held = st.closed_orders(grid.orders)
     view = hset.closing(held, fine.operator, fine.case["contact"]["step"] * grid.rate)
     if len(view.resolved) == len(hset.resolved):
         return None
-    return _loops(fine, grid, view, strengths, comm, closed=[grid.orders[j] for j in view.closure])
+    return _loops(fine, grid, view, strengths, comm, closed=[grid.orders[j] for j in view.closure], log=log,
+                  what=f"finer mesh, the run's closure ({len(view.resolved)} assembled)", starts=starts)
 
 
 def mesh_divisor(element):
@@ -101,21 +112,23 @@ def estimate(st, grid, hset, strengths, results, comm, log=None):
     assembled = len(hset.resolved)
     hset.destroy()
     st.release_static()
-    r_double = _loops(st, grid_d, hset_d, strengths, comm)
+    r_double = _loops(st, grid_d, hset_d, strengths, comm, log=log, what=f"{double} harmonics on the run's mesh")
     hset_d.destroy()
     fine = Setting(config.refined_case(st.case))
-    if log:
-        log(f"error estimate: {double} harmonics on the same rows done; mesh n_front {fine.case['mesh']['n_front']} "
-            f"({fine.n} points)")
+    t0 = time.perf_counter()
     grid_f, hset_f = fine.contact_set(comm)
-    r_fine = _loops(fine, grid_f, hset_f, strengths, comm)
-    r_held = _held(st, fine, grid_f, hset_f, strengths, comm) or r_fine
+    if log:
+        log(f"error estimate: mesh n_front {fine.case['mesh']['n_front']} ({fine.n} points), "
+            f"{len(hset_f.resolved)} harmonics assembled in {time.perf_counter() - t0:.1f} s")
+    r_fine = _loops(fine, grid_f, hset_f, strengths, comm, log=log, what="finer mesh, its own closure")
+    starts = [r[2] for r in r_fine] if comm.rank == 0 else None
+    r_held = _held(st, fine, grid_f, hset_f, strengths, comm, log, starts) or r_fine
     assembled = (assembled, len(hset_f.resolved))
     hset_f.destroy()
     if comm.rank != 0:
         return []
     out = []
-    for r, (rd, ok_d), (rf, ok_f), (rh, ok_h) in zip(results, r_double, r_fine, r_held):
+    for r, (rd, ok_d, _), (rf, ok_f, _), (rh, ok_h, _) in zip(results, r_double, r_fine, r_held):
         e_k = HARMONIC_FACTOR * np.abs(rd - r)
         e_h = (np.abs(rh - rd) + np.abs(rf - rh)) / mesh_divisor(st.case["mesh"]["element"])
         e_tol = LOOP_FACTOR * c["tol"] * np.abs(r)

@@ -197,9 +197,10 @@ def solve(hset, grid, n_el, g, opts, comm, log):
 class _Loop:
     """The Douglas–Rachford/Anderson iterate of one friction strength g (rank 0)."""
 
-    def __init__(self, grid, p_hat, g, opts):
+    def __init__(self, grid, p_hat, g, opts, start=None):
         self.g, self.grid, self.p_hat = g, grid, p_hat
-        self.z = -grid.loop_samples(p_hat)                  # start from full stick: q = −p*
+        # from full stick (q = −p*), or from another loop's final z on the same samples and elements
+        self.z = -grid.loop_samples(p_hat) if start is None else np.array(start)
         self.acc = Anderson(opts["anderson"])
         self.history, self.best, self.converged = [], np.inf, False
         # (Δû, q, y) of the last finite iterate; before any: no slip, full stick
@@ -235,20 +236,21 @@ class _Loop:
         """The dict of `solve`; history [inf] when no iterate was finite."""
         du_hat, q, y = self.last
         return {"du_hat": du_hat, "q": self.grid.full(q), "y": self.grid.full(y), "history": np.array(self.history or [np.inf]),
-                "converged": self.converged, "iterations": len(self.history)}
+                "converged": self.converged, "iterations": len(self.history), "z": self.z}
 
 
-def solve_many(hset, grid, n_el, gs, opts, comm, log):
+def solve_many(hset, grid, n_el, gs, opts, comm, log, starts=None):
     """The loop of `solve` for several friction strengths gs on the same factorisations, in lockstep:
     each iteration solves the right-hand sides of every loop still running together (DenseSystem.solve:
     one pass over each factor for all of them); a loop that converges or diverges stops, the others go
     on. Each loop's iterates are those of `solve` alone (to the rounding of the joint back-substitution).
-    Returns on rank 0 the list of `solve`'s dicts, in the order of gs; the log lines name g when several."""
+    Returns on rank 0 the list of `solve`'s dicts, in the order of gs; the log lines name g when several.
+    starts (rank 0): each loop's first z, e.g. the "z" of a loop on a nearby problem; default full stick."""
     K = len(grid.orders)
     p_hat = load_hat((K, n_el, 2))
     loops, active = None, None
     if comm.rank == 0:
-        loops = [_Loop(grid, p_hat, g, opts) for g in gs]
+        loops = [_Loop(grid, p_hat, g, opts, z) for g, z in zip(gs, starts or [None] * len(gs))]
         active = list(range(len(gs)))
     say = [log if len(gs) == 1 else (lambda m, g=g: log(f"g = {g:g}: {m}")) for g in gs]
     for it in range(1, opts["max_iter"] + 1):

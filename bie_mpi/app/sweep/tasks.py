@@ -131,7 +131,8 @@ def _compute(spec, base, task_id, params, path, comm, static=None):
         st.case = case
         strengths = [config.friction_strength(cases[f]) for f in contact]
         results = [recorded(groups[f"{label(f)}/sif"][1]) for f in contact] if comm.rank == 0 else None
-        for f, attrs in zip(contact, estimate(st, grid, hset, strengths, results or [None] * len(contact), comm)):
+        for f, attrs in zip(contact, estimate(st, grid, hset, strengths, results or [None] * len(contact), comm,
+                                       lambda m: log(comm, f"task {task_id}: {m}"))):
             groups[f"{label(f)}/sif"][1].update(attrs)
     elif hset is not None:
         hset.destroy()

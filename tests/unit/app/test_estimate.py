@@ -56,9 +56,9 @@ def test_refined_results_equal_independent_runs(runs):
     for i, name in enumerate(estimate.NAMES):
         assert abs(a[f"{name}_double_harmonics"] - double.peak_ratios[i]) < SAME_TOL
         assert abs(a[f"{name}_refined_mesh"] - fine.peak_ratios[i]) < SAME_TOL
-    held = _held_run(est)
+    held = _held_run(est)              # the estimate starts this loop from the finer mesh's own: both stop at tol
     for i, name in enumerate(estimate.NAMES):
-        assert abs(a[f"{name}_refined_mesh_run_closure"] - held[i]) < SAME_TOL
+        assert abs(a[f"{name}_refined_mesh_run_closure"] - held[i]) < a[f"{name}_error_loop"]
     assert a["error_loops_converged"]
     assert a["error_estimate_version"] == config.ESTIMATE_VERSION
 

@@ -254,3 +254,21 @@ def test_not_converged_is_reported():
     attrs = groups["convergence"][1]
     assert attrs["converged"] is False or attrs["converged"] == np.False_
     assert attrs["iterations"] == 3
+
+
+def test_start_from_a_fixed_point_stays_there():
+    """solve_many(starts=…): a loop started from another loop's final z on the same problem is at its fixed
+    point, so it stops at its first iterate with the same tractions (the error estimate starts its held loop
+    from the finer mesh's own loop, a nearby problem)."""
+    st = Setting(make_case(1.0, 0.3))
+    c = st.case["contact"]
+    grid = friction.TimeGrid(odd_orders(c["harmonics"]))
+    hset = HarmonicSet(COMM, st.operator, st.n, grid.orders, c["step"] * grid.rate, st.closed_orders(grid.orders))
+    try:
+        cold = friction.solve_many(hset, grid, st.n, [0.3], c, COMM, lambda m: None)[0]
+        warm = friction.solve_many(hset, grid, st.n, [0.3], c, COMM, lambda m: None, starts=[cold["z"]])[0]
+    finally:
+        hset.destroy()
+    assert cold["converged"] and cold["iterations"] > 5
+    assert warm["converged"] and warm["iterations"] == 1
+    assert np.max(np.abs(warm["q"] - cold["q"])) < 10 * LOOP_TOL * 0.3
