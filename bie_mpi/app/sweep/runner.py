@@ -236,8 +236,8 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
                 pass
     except signals.Interrupted as exc:
         _stop(workers)
-        running = sum(1 for w in workers if w.current is not None)
-        not_started = sum(len(w.left) for w in workers) - running + sum(len(p) for p in pools)
+        running = sum(len(w.left) for w in workers)      # given to a worker: started, or read while it starts up
+        not_started = sum(len(p) for p in pools)
         print(f"bie_mpi.sweep: error: stopped by {exc}; {running} running task(s) stopped, "
               f"{not_started} not started", file=sys.stderr, flush=True)
         return exc.exit_status
