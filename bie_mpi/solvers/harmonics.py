@@ -191,13 +191,13 @@ class HarmonicSet:
         factorisations (nothing assembled or factorised; destroying it frees nothing: destroy this set). The
         error estimate's finer mesh with the run's closed harmonics (app.estimate: the elements' step alone)."""
         view = HarmonicSet.__new__(HarmonicSet)
-        more = [j for j in self.resolved if self.orders[j] in set(orders)]
+        held = set(orders)
+        more = {j for j in self.resolved if self.orders[j] in held}
         view.__dict__.update(self.__dict__, viewed=True, free_system=None, resolved=[j for j in self.resolved if j not in more],
                              mine=[j for j in self.mine if j not in more],
                              systems={j: s for j, s in self.systems.items() if j not in more})
-        view.closure = {**self.closure, **{j: ImpedanceSystem(operator_for(self.orders[j]).impedance(), complex(shifts[j]))
-                                           for j in more}}
-        view.closure = dict(sorted(view.closure.items()))
+        more_closed = {j: ImpedanceSystem(operator_for(self.orders[j]).impedance(), complex(shifts[j])) for j in more}
+        view.closure = dict(sorted({**self.closure, **more_closed}.items()))
         view.closure_stack = ClosureStack(view.closure) if self.comm.rank == 0 else None
         view._row = {j: n for n, j in enumerate(view.resolved)}
         return view
