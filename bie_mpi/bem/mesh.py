@@ -146,10 +146,10 @@ def _interior_counts(interior_curve, lams, nq, w):
     return counts
 
 
-def build_quarter(aspect, n_front, band_rings, front_ratio, grading=0.0):
+def build_quarter(aspect, n_front, band_rings, front_ratio, grading=0.0, interior_ratio=None):
     """The quadrant mesh (x1 > 0, x2 > 0) of the crack with b/a = aspect; front pieces graded by
     curvature with exponent `grading` (front_arclength_params), band ring width front_ratio × the
-    mean front piece."""
+    mean front piece, interior elements interior_ratio × the mean front piece (default: the ring width)."""
     if not 0 < aspect <= 1:
         raise MeshError(f"crack aspect b/a = {aspect!r}: must be in (0, 1]")
     nq = n_front // 4
@@ -172,7 +172,7 @@ def build_quarter(aspect, n_front, band_rings, front_ratio, grading=0.0):
     front_div = front_arclength_params(nq, aspect, grading=grading)
     # Interior: curves (1 − λ) C(β) + λ S(β) between the band's inner curve C and the segment
     # S(β) = ((1 − b/a) cos β, 0) (the centre for a penny): both axes see the same spacing
-    # depth_to_S / n_inner ≈ w, so interior elements stay near-square on an ellipse too.
+    # depth_to_S / n_inner ≈ w_inner, so interior elements stay near-square on an ellipse too.
     inner_curve = band_curve(depth)
     seg = 1.0 - aspect
 
@@ -181,9 +181,10 @@ def build_quarter(aspect, n_front, band_rings, front_ratio, grading=0.0):
             return (1.0 - lam) * inner_curve(beta) + lam * np.stack([seg * np.cos(beta), 0.0 * beta], axis=-1)
         return f
 
-    n_inner = max(1, int(round((aspect - depth) / w)))
+    w_inner = w if interior_ratio is None else interior_ratio * h
+    n_inner = max(1, int(round((aspect - depth) / w_inner)))
     lams = np.arange(n_inner + 1) / n_inner
-    counts = _interior_counts(interior_curve, lams, nq, w)
+    counts = _interior_counts(interior_curve, lams, nq, w_inner)
 
     # Rings from the front inward: (curve at its outer side, division).
     curves = [band_curve(k * w) for k in range(band_rings + 1)]
@@ -239,7 +240,7 @@ def build(case):
     """The mesh a case asks for: the quadrant (symmetry = quarter) or the whole crack."""
     m = case["mesh"]
     q = build_quarter(case["crack"]["b"] / case["crack"]["a"], m["n_front"], m["band_rings"], m["front_ratio"],
-                      m["front_grading"])
+                      m["front_grading"], m["interior_ratio"])
     return q if case["solver"]["symmetry"] == "quarter" else full_from_quarter(q)
 
 

@@ -104,6 +104,8 @@ SCHEMA = {
                     f"auto or elements along the whole front: a multiple of 4, 16..{MAX_N_FRONT}"),
         "band_rings": (AUTO, int, lambda v: 1 <= v <= 64, "auto or rings of equal width along the front, 1..64"),
         "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
+        "interior_ratio": (AUTO, float, lambda v: 0.1 <= v <= 4.0,
+                           "auto (the ring width) or interior element size / front element length, 0.1..4"),
         "front_grading": (AUTO, float, lambda v: 0.0 <= v <= 2.0,
                           "auto or exponent α of the curvature grading of the front pieces (length ∝ κ^−α), 0..2"),
     },

@@ -6,8 +6,8 @@ import functools
 import math
 
 from ..bem import mesh as meshmod
-from .schema import (AUTO, CONTACT, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, MESH_HARMONICS, REQUIRED, RETIRED, SCHEMA,
-                     STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
+from .schema import (AUTO, CONTACT, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, MESH_HARMONICS, REQUIRED,
+                     RETIRED, SCHEMA, STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
 
 
 def wavelength_n_front(case, top=None):
@@ -15,24 +15,24 @@ def wavelength_n_front(case, top=None):
     >= WAVELENGTH_PPW elements per shear wavelength at load.k2a (bem.mesh.Mesh.h) and, with contact,
     top = (k, min_ppw): the highest harmonic below contact.closure_from's edge closure at >= min_ppw, so
     that no harmonic is on the closure for want of elements; else the family's (FAMILY_AUTO).
-    band_rings and front_grading must be resolved."""
+    the band (band_rings, front_ratio, interior_ratio) and front_grading must be resolved."""
     mesh, k2a = case["mesh"], case["load"]["k2a"]
     aspect = case["crack"]["b"] / case["crack"]["a"]
     lowest = meshmod.min_n_front(aspect, mesh["band_rings"], mesh["front_ratio"])
     for n in WAVELENGTH_N_FRONTS[mesh["element"]]:
         if n < lowest:
             continue
-        h = _quarter_h(aspect, n, mesh["band_rings"], mesh["front_ratio"], mesh["front_grading"])
+        h = _quarter_h(aspect, n, mesh["band_rings"], mesh["front_ratio"], mesh["front_grading"], mesh["interior_ratio"])
         if _ppw(h, k2a) >= WAVELENGTH_PPW and (top is None or _ppw(h, top[0] * k2a) >= top[1]):
             return n
     return FAMILY_AUTO[mesh["element"]]["n_front"]
 
 
 @functools.lru_cache(maxsize=1024)
-def _quarter_h(aspect, n_front, band_rings, front_ratio, front_grading):
+def _quarter_h(aspect, n_front, band_rings, front_ratio, front_grading, interior_ratio):
     """bem.mesh.Mesh.h of the quadrant mesh (the whole crack's is the same): a sweep's validation asks it of
     the same few meshes for each of its cases (jobs/seed_figs.yaml: 1195 mesh builds; `sweep list --count` 10.3 → 1.0 s)."""
-    return meshmod.build_quarter(aspect, n_front, band_rings, front_ratio, front_grading).h
+    return meshmod.build_quarter(aspect, n_front, band_rings, front_ratio, front_grading, interior_ratio).h
 
 
 def _ppw(h, k2a):
@@ -76,6 +76,8 @@ def _resolve_auto(case, as_contact):
     for key in ("n_front", "band_rings", "front_grading"):
         if mesh[key] == AUTO:
             mesh[key] = family[key]
+    if mesh["interior_ratio"] == AUTO:
+        mesh["interior_ratio"] = mesh["front_ratio"]    # the interior at the ring width, as before the key
     if adapt:
         mesh["n_front"] = wavelength_n_front(case, _highest_assembled(case, as_contact) if contact else None)
     if case["contact"] is not None:

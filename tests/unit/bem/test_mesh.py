@@ -273,3 +273,18 @@ def test_front_pieces_follow_curvature(grading):
     x, _ = front_point(beta, 0.5)
     length = np.linalg.norm(np.diff(x, axis=0), axis=1)
     assert length[-1] / length[0] == pytest.approx(8.0 ** grading, rel=0.03)
+
+
+@pytest.mark.parametrize("aspect", [1.0, 0.5])
+def test_split_band_keeps_the_interior(aspect):
+    """interior_ratio decouples the interior from the ring width: two rings of half the width (the contact
+    band of sqrt_quadratic) have the one-ring mesh's interior element for element, the band's area in two
+    rings, and as many elements more as the front has pieces; without it the interior follows the ring width."""
+    one = build_quarter(aspect, 72, 1, 1.0)
+    split = build_quarter(aspect, 72, 2, 0.5, interior_ratio=1.0)
+    inner_one, inner_split = one.ring >= 1, split.ring >= 2
+    np.testing.assert_allclose(split.centroids[inner_split], one.centroids[inner_one], atol=NODE_TOL)
+    np.testing.assert_allclose(split.areas[split.ring < 2].sum(), one.areas[one.ring < 1].sum(), rtol=1e-12)
+    assert len(split.areas) == len(one.areas) + 18
+    assert np.all(split.station[split.ring < 2] >= 0) and np.all(split.station[inner_split] == -1)
+    assert len(build_quarter(aspect, 72, 2, 0.5).areas) > 2 * len(split.areas)

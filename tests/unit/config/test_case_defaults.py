@@ -14,7 +14,7 @@ def test_defaults_filled_in():
     assert case["load"]["tau"] == 1.0
     # a case that names no element family keeps the first version's family: piecewise constants, and for
     # them auto is one mesh of n_front 256 with the tip fit on 4 rows
-    assert case["mesh"] == {"element": "constant", "n_front": 256, "band_rings": 4, "front_ratio": 1.0,
+    assert case["mesh"] == {"element": "constant", "n_front": 256, "band_rings": 4, "front_ratio": 1.0, "interior_ratio": 1.0,
                             "front_grading": 1.0}
     assert case["solver"] == {"symmetry": "quarter", "sif_method": "tip", "sif_rows": 4,
                               "kernel": "hybrid", "near_factor": 3.0}
@@ -181,3 +181,17 @@ def test_contact_harmonics_range_is_named():
     raw = minimal()
     raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0, "harmonics": 257}
     assert err(raw).startswith("contact.harmonics = 257: must be auto (16 below k2a 0.8, else 64) or the odd harmonics")
+
+
+@pytest.mark.parametrize("mesh, want", [
+    ({}, (1, 1.0, 1.0)),
+    ({"front_ratio": 0.5}, (1, 0.5, 0.5)),                   # interior_ratio auto: the ring width, as before the key
+    ({"band_rings": 2, "front_ratio": 0.5, "interior_ratio": 1.0}, (2, 0.5, 1.0))])   # the front ring split
+def test_interior_ratio_auto_is_the_ring_width(mesh, want):
+    """mesh.interior_ratio auto keeps the interior at the band's ring width (what a case file meant before the key);
+    named, it sets the interior apart from the rings."""
+    raw = minimal()
+    raw["mesh"] = {"element": "sqrt_quadratic", "n_front": 72, **mesh}
+    raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0}
+    m = validate(raw)["mesh"]
+    assert (m["band_rings"], m["front_ratio"], m["interior_ratio"]) == want

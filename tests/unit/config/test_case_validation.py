@@ -141,6 +141,7 @@ def test_non_finite_rejected(value):
     ("mesh", "n_front", 12),          # < 16
     ("mesh", "band_rings", 1),
     ("mesh", "front_ratio", 5.0),
+    ("mesh", "interior_ratio", 0.05),
     ("mesh", "front_grading", -0.5),
     ("solver", "symmetry", "half"),
     ("solver", "sif_method", "fit"),
