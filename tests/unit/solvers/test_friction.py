@@ -30,9 +30,12 @@ COMM = MPI.COMM_SELF
 
 
 # The element families the loop is checked on, with their test meshes (sqrt_quadratic: the default
-# family, on a coarse mesh of its own; its static solution is exact, so its checks are sharper).
+# family, on a coarse mesh of its own; its static solution is exact, so its checks are sharper; and on
+# that mesh with its front ring split in two, the interior kept: mesh.interior_ratio).
 FAMILY_MESH = {"constant": {"element": "constant", "n_front": 64},
-               "sqrt_quadratic": {"element": "sqrt_quadratic", "n_front": 40}}
+               "sqrt_quadratic": {"element": "sqrt_quadratic", "n_front": 40},
+               "sqrt_quadratic_split": {"element": "sqrt_quadratic", "n_front": 40, "band_rings": 2,
+                                        "front_ratio": 0.5, "interior_ratio": 1.0}}
 
 
 def make_case(k2a, g, harmonics=8, n_front=64, element="constant", **contact):
