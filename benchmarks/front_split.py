@@ -12,7 +12,6 @@ bar e and its three parts; printed: R ± e and R − R_ref of the split run and 
 as they finish; a rerun skips those already there.
 """
 import argparse
-import json
 import os
 import time
 
@@ -29,13 +28,9 @@ SPLIT = {"mesh.element": "sqrt_quadratic", "mesh.band_rings": 2, "mesh.front_rat
 SEED_CONTACT = {"normal_pressure": 1.0, "tol": 3e-5, "error_estimate": "refine"}
 
 
-def one_ring_rows():
+def one_ring_rows(comm):
     """{(b, g, k2a): row} of the stored one-ring runs (error_check.py rows: R, error, R_ref per result)."""
-    rows = {}
-    for path in ONE_RING:
-        with open(path) as fh:
-            rows.update({(r["b"], r["g"], r["k2a"]): r for r in json.load(fh)["runs"]})
-    return rows
+    return {(r["b"], r["g"], r["k2a"]): r for path in ONE_RING for r in harness.load_runs(path, comm)}
 
 
 def split_row(b, g, k2a, n_front, comm):
@@ -76,7 +71,7 @@ def main():
     comm = MPI.COMM_WORLD
     runs = harness.load_runs(args.json, comm)
     done = {(r["n_front"], r["b"], r["g"], r["k2a"]) for r in runs}
-    old = one_ring_rows() if comm.rank == 0 else {}
+    old = one_ring_rows(comm)
     for n_front in args.n_front:
         for k2a in args.k2a:
             for b in args.aspect:

@@ -6,8 +6,8 @@ import functools
 import math
 
 from ..bem import mesh as meshmod
-from .schema import (AUTO, CONTACT, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, MESH_HARMONICS, REQUIRED,
-                     RETIRED, SCHEMA, STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
+from .schema import (AUTO, CONTACT, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, MESH_HARMONICS, REQUIRED, RETIRED, SCHEMA,
+                     STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
 
 
 def wavelength_n_front(case, top=None):

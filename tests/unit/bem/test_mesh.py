@@ -277,9 +277,9 @@ def test_front_pieces_follow_curvature(grading):
 
 @pytest.mark.parametrize("aspect", [1.0, 0.5])
 def test_split_band_keeps_the_interior(aspect):
-    """interior_ratio decouples the interior from the ring width: two rings of half the width (the contact
-    band of sqrt_quadratic) have the one-ring mesh's interior element for element, the band's area in two
-    rings, and as many elements more as the front has pieces; without it the interior follows the ring width."""
+    """interior_ratio decouples the interior from the ring width: two rings of half the width (the front ring
+    split) have the one-ring mesh's interior element for element, the band's area in two rings, and as many
+    elements more as the front has pieces; without it the interior follows the ring width."""
     one = build_quarter(aspect, 72, 1, 1.0)
     split = build_quarter(aspect, 72, 2, 0.5, interior_ratio=1.0)
     inner_one, inner_split = one.ring >= 1, split.ring >= 2

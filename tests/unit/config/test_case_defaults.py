@@ -14,8 +14,8 @@ def test_defaults_filled_in():
     assert case["load"]["tau"] == 1.0
     # a case that names no element family keeps the first version's family: piecewise constants, and for
     # them auto is one mesh of n_front 256 with the tip fit on 4 rows
-    assert case["mesh"] == {"element": "constant", "n_front": 256, "band_rings": 4, "front_ratio": 1.0, "interior_ratio": 1.0,
-                            "front_grading": 1.0}
+    assert case["mesh"] == {"element": "constant", "n_front": 256, "band_rings": 4, "front_ratio": 1.0,
+                            "interior_ratio": 1.0, "front_grading": 1.0}
     assert case["solver"] == {"symmetry": "quarter", "sif_method": "tip", "sif_rows": 4,
                               "kernel": "hybrid", "near_factor": 3.0}
     assert case["petsc_options"] == ""
