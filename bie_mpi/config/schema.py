@@ -28,10 +28,21 @@ ELEMENTS = ("sqrt_quadratic", "sqrt_constant", "constant")
 # constants keep the first version's setting (256 with the two-mesh extrapolation, 4 rings, grading
 # 1, 10 per wavelength: their error is mostly not the wavelength's).
 FAMILY_AUTO = {
-    "sqrt_quadratic": {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 2.0, "closure_from": 0},
-    "sqrt_constant": {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 55.0, "closure_from": 0},
-    "constant": {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0, "closure_from": 0},
+    "sqrt_quadratic": {"n_front": 72, "band_rings": 1, "front_ratio": 1.0, "front_grading": 0.0, "min_ppw": 2.0,
+                       "closure_from": 0},
+    "sqrt_constant": {"n_front": 128, "band_rings": 1, "front_ratio": 1.0, "front_grading": 0.0, "min_ppw": 55.0,
+                      "closure_from": 0},
+    "constant": {"n_front": 256, "band_rings": 4, "front_ratio": 1.0, "front_grading": 1.0, "min_ppw": 10.0,
+                 "closure_from": 0},
 }
+# With contact (or a no-contact curve on the friction runs' mesh) a sqrt_quadratic mesh whose band_rings and
+# front_ratio are both auto splits the front ring, where K is read, in two (2 rings of 0.5 × the front piece,
+# the interior at 1 ×), and n_front auto falls back to 64 where no smaller mesh assembles every harmonic:
+# 618 quadrant points against one ring 72's 624 (docs/performance.md, "The front ring split"). Measured
+# (benchmarks/front_split.py, front_split_band.yaml): against the references refined in every knob K_II
+# within 0.16 % where one ring 72 is within 0.41 %; bars within 0.5 % at 42 of 64 results over k2a 2.5–6,
+# one ring 31; no contact within 0.088 % of the independent values (one ring 72: 0.094 %).
+CONTACT_BAND = {"sqrt_quadratic": {"band_rings": 2, "front_ratio": 0.5, "interior_ratio": 1.0, "n_front": 64}}
 # contact.closure_from trades accuracy for speed: the √-weighted families' edge closure (bem.edge) is within
 # 12-30 % of an assembled K at k·k2a = 6-20, and every harmonic from k = 13 up moved R by <= 0.11 %
 # (docs/performance.md §7), so a harmonic k >= closure_from with k·k2a >= EDGE_KS may take it even where the
@@ -103,7 +114,7 @@ SCHEMA = {
         "n_front": (AUTO, int, lambda v: 16 <= v <= MAX_N_FRONT and v % 4 == 0,
                     f"auto or elements along the whole front: a multiple of 4, 16..{MAX_N_FRONT}"),
         "band_rings": (AUTO, int, lambda v: 1 <= v <= 64, "auto or rings of equal width along the front, 1..64"),
-        "front_ratio": (1.0, float, lambda v: 0.1 <= v <= 4.0, "band ring width / front element length, 0.1..4"),
+        "front_ratio": (AUTO, float, lambda v: 0.1 <= v <= 4.0, "auto or band ring width / front element length, 0.1..4"),
         "interior_ratio": (AUTO, float, lambda v: 0.1 <= v <= 4.0,
                            "auto (the ring width) or interior element size / front element length, 0.1..4"),
         "front_grading": (AUTO, float, lambda v: 0.0 <= v <= 2.0,

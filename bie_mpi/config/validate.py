@@ -6,7 +6,7 @@ import functools
 import math
 
 from ..bem import mesh as meshmod
-from .schema import (AUTO, CONTACT, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, MESH_HARMONICS, REQUIRED, RETIRED, SCHEMA,
+from .schema import (AUTO, CONTACT, CONTACT_BAND, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, MESH_HARMONICS, REQUIRED, RETIRED, SCHEMA,
                      STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
 
 
@@ -14,7 +14,8 @@ def wavelength_n_front(case, top=None):
     """n_front auto of a case whose family has WAVELENGTH_N_FRONTS: the smallest the band admits with
     >= WAVELENGTH_PPW elements per shear wavelength at load.k2a (bem.mesh.Mesh.h) and, with contact,
     top = (k, min_ppw): the highest harmonic below contact.closure_from's edge closure at >= min_ppw, so
-    that no harmonic is on the closure for want of elements; else the family's (FAMILY_AUTO).
+    that no harmonic is on the closure for want of elements; else the family's (FAMILY_AUTO), or the
+    contact band's on its split ring (CONTACT_BAND)
     the band (band_rings, front_ratio, interior_ratio) and front_grading must be resolved."""
     mesh, k2a = case["mesh"], case["load"]["k2a"]
     aspect = case["crack"]["b"] / case["crack"]["a"]
@@ -25,6 +26,10 @@ def wavelength_n_front(case, top=None):
         h = _quarter_h(aspect, n, mesh["band_rings"], mesh["front_ratio"], mesh["front_grading"], mesh["interior_ratio"])
         if _ppw(h, k2a) >= WAVELENGTH_PPW and (top is None or _ppw(h, top[0] * k2a) >= top[1]):
             return n
+    band = CONTACT_BAND.get(mesh["element"])
+    if top is not None and band and (mesh["band_rings"], mesh["front_ratio"], mesh["interior_ratio"]) == \
+            (band["band_rings"], band["front_ratio"], band["interior_ratio"]):
+        return band["n_front"]
     return FAMILY_AUTO[mesh["element"]]["n_front"]
 
 
@@ -66,14 +71,21 @@ def _resolve_auto(case, as_contact):
     """Replace `auto`: the mesh and min_ppw of the element family (schema.FAMILY_AUTO), contact.step by k2a
     (schema.STEP_AUTO); the default family's
     n_front by the wavelength (wavelength_n_front: with contact, or as_contact, the mesh on which every
-    harmonic below the edge closure by order is assembled if one of WAVELENGTH_N_FRONTS is, else 72);
+    harmonic below the edge closure by order is assembled if one of WAVELENGTH_N_FRONTS is, else 72, or
+    64 on the contact band: schema.CONTACT_BAND, which splits the front ring when band_rings and
+    front_ratio are both auto);
     for piecewise constants the tip fit on min(4, band_rings) rows (the most accurate one-mesh fit in
     docs/figures/speed_accuracy.png)."""
     mesh, solver = case["mesh"], case["solver"]
     family = FAMILY_AUTO[mesh["element"]]
     contact = case["contact"] is not None or bool(as_contact)
     adapt = mesh["n_front"] == AUTO and mesh["element"] in WAVELENGTH_N_FRONTS
-    for key in ("n_front", "band_rings", "front_grading"):
+    band = CONTACT_BAND.get(mesh["element"]) if contact else None
+    if band and mesh["band_rings"] == AUTO and mesh["front_ratio"] == AUTO:
+        mesh["band_rings"], mesh["front_ratio"] = band["band_rings"], band["front_ratio"]
+        if mesh["interior_ratio"] == AUTO:
+            mesh["interior_ratio"] = band["interior_ratio"]
+    for key in ("n_front", "band_rings", "front_ratio", "front_grading"):
         if mesh[key] == AUTO:
             mesh[key] = family[key]
     if mesh["interior_ratio"] == AUTO:

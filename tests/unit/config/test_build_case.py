@@ -40,11 +40,13 @@ def test_sections_merge_over_the_defaults_of_the_builder():
 
 def test_as_contact_resolves_auto_as_with_friction():
     """n_front auto of the default family follows the wavelength without contact (40 at k2a = 1) and, with
-    contact or as_contact (a no-contact curve on friction factorisations), its harmonics: 72 at k2a = 1
-    (no coarser mesh assembles k = 31), 40 at k2a = 0.5."""
+    contact or as_contact (a no-contact curve on friction factorisations), its harmonics: the contact band's
+    64 at k2a = 1 (no coarser mesh assembles k = 31), 40 at k2a = 0.5, both on the split front ring."""
     mesh = {"element": "sqrt_quadratic"}
     assert build_case(1.0, 1.0, mesh=mesh)["mesh"]["n_front"] == 40
-    assert build_case(1.0, 1.0, mesh=mesh, as_contact=True)["mesh"]["n_front"] == 72
+    assert build_case(1.0, 1.0, mesh=mesh)["mesh"]["band_rings"] == 1
+    assert build_case(1.0, 1.0, mesh=mesh, as_contact=True)["mesh"]["n_front"] == 64
+    assert build_case(1.0, 1.0, mesh=mesh, as_contact=True)["mesh"]["band_rings"] == 2
     assert build_case(1.0, 0.5, mesh=mesh, as_contact=True)["mesh"]["n_front"] == 40
 
 

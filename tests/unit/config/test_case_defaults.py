@@ -63,11 +63,12 @@ def test_auto_only_where_allowed(key, value):
 
 @pytest.mark.parametrize("element, want", [
     ("constant", {"n_front": 256, "band_rings": 4, "front_grading": 1.0, "min_ppw": 10.0, "closure_from": 0}),
-    ("sqrt_quadratic", {"n_front": 72, "band_rings": 1, "front_grading": 0.0, "min_ppw": 2.0, "closure_from": 0}),
+    ("sqrt_quadratic", {"n_front": 64, "band_rings": 2, "front_grading": 0.0, "min_ppw": 2.0, "closure_from": 0}),
     ("sqrt_constant", {"n_front": 128, "band_rings": 1, "front_grading": 0.0, "min_ppw": 55.0, "closure_from": 0})])
 def test_auto_follows_the_element_family(element, want):
-    """mesh.n_front, band_rings, front_grading and contact.min_ppw `auto` are the family's (FAMILY_AUTO);
-    the √-weighted families read K from φ at the front: no rows, one mesh."""
+    """mesh.n_front, band_rings, front_grading and contact.min_ppw `auto` are the family's (FAMILY_AUTO), but
+    with contact sqrt_quadratic takes the contact band (CONTACT_BAND: the front ring split, 64 where no smaller
+    mesh assembles every harmonic); the √-weighted families read K from φ at the front: no rows, one mesh."""
     raw = minimal()
     raw["mesh"] = {"element": element}
     raw["load"]["k2a"] = 5.0                  # the default family's n_front with contact: its 72 from k2a 4 up
@@ -96,16 +97,19 @@ def test_sqrt_quadratic_n_front_auto_follows_the_wavelength_without_contact(b, k
 
 
 @pytest.mark.parametrize("b, k2a, harmonics, closure_from, want", [
-    (1.0, 0.0, 16, 0, 40), (1.0, 0.5, 16, 0, 40), (1.0, 0.6, 16, 0, 48), (1.0, 0.7, 16, 0, 56), (1.0, 1.0, 16, 0, 72),
-    (1.0, 1.0, 8, 0, 40), (1.0, 1.5, 8, 0, 56), (0.5, 0.5, 16, 0, 48), (0.5, 1.0, 16, 0, 64), (0.5, 3.0, 16, 0, 72),
-    (1.0, 1.0, 16, 13, 40), (1.0, 2.0, 16, 13, 56), (1.0, 3.0, 16, 13, 72)])
+    (1.0, 0.0, 16, 0, 40), (1.0, 0.5, 16, 0, 40), (1.0, 0.6, 16, 0, 48), (1.0, 0.7, 16, 0, 56), (1.0, 1.0, 16, 0, None),
+    (1.0, 1.0, 8, 0, 40), (1.0, 1.5, 8, 0, 56), (0.5, 0.5, 16, 0, 48), (0.5, 1.0, 16, 0, 64), (0.5, 3.0, 16, 0, None),
+    (1.0, 1.0, 16, 13, 40), (1.0, 2.0, 16, 13, 56), (1.0, 3.0, 16, 13, None)])
 def test_sqrt_quadratic_n_front_auto_with_contact_assembles_every_harmonic(b, k2a, harmonics, closure_from, want):
     """With contact: the smallest of WAVELENGTH_N_FRONTS on which the highest harmonic (below the edge closure
     by order when contact.closure_from is set: k < closure_from or k·k2a < EDGE_KS) has >= min_ppw elements
     per wavelength (none on the closure for want of elements; the mesh then moves R by < 1e-4: README,
-    "Frictional contact"), else 72; a no-contact curve on the friction runs' factorisations gets the same."""
+    "Frictional contact"), else (want None) the contact band's 64 on the split front ring; a no-contact curve
+    on the friction runs' factorisations gets the same."""
     from bie_mpi.bem import mesh as meshmod
-    from bie_mpi.config.schema import EDGE_KS, FAMILY_AUTO
+    from bie_mpi.config.schema import CONTACT_BAND, EDGE_KS, FAMILY_AUTO
+    fallback = want is None
+    want = CONTACT_BAND["sqrt_quadratic"]["n_front"] if fallback else want
     raw = minimal()
     raw["crack"]["b"], raw["load"]["k2a"], raw["mesh"] = b, k2a, {"element": "sqrt_quadratic"}
     contact = {"friction": 0.3, "normal_pressure": 1.0, "harmonics": harmonics}
@@ -113,7 +117,7 @@ def test_sqrt_quadratic_n_front_auto_with_contact_assembles_every_harmonic(b, k2
         contact["closure_from"] = closure_from
     case = validate({**copy.deepcopy(raw), "contact": contact})
     assert case["mesh"]["n_front"] == want
-    if want < 72:
+    if not fallback:
         top = max(k for k in range(1, 2 * harmonics, 2) if not closure_from or k < closure_from or k * k2a < EDGE_KS)
         ppw = meshmod.build(case).points_per_wavelength(top * k2a)
         assert ppw >= FAMILY_AUTO["sqrt_quadratic"]["min_ppw"] == case["contact"]["min_ppw"]
@@ -183,15 +187,20 @@ def test_contact_harmonics_range_is_named():
     assert err(raw).startswith("contact.harmonics = 257: must be auto (16 below k2a 0.8, else 64) or the odd harmonics")
 
 
-@pytest.mark.parametrize("mesh, want", [
-    ({}, (1, 1.0, 1.0)),
-    ({"front_ratio": 0.5}, (1, 0.5, 0.5)),                   # interior_ratio auto: the ring width, as before the key
-    ({"band_rings": 2, "front_ratio": 0.5, "interior_ratio": 1.0}, (2, 0.5, 1.0))])   # the front ring split
-def test_interior_ratio_auto_is_the_ring_width(mesh, want):
+@pytest.mark.parametrize("mesh, contact, want", [
+    ({}, False, (1, 1.0, 1.0)),
+    ({}, True, (2, 0.5, 1.0)),                               # the contact band: the front ring split
+    ({"front_ratio": 0.5}, True, (1, 0.5, 0.5)),             # interior_ratio auto: the ring width, as before the key
+    ({"band_rings": 1}, True, (1, 1.0, 1.0)),                # a named band key: no contact band
+    ({"front_ratio": 1.0, "interior_ratio": 2.0}, True, (1, 1.0, 2.0)),
+    ({"band_rings": 2, "front_ratio": 0.5, "interior_ratio": 1.0}, False, (2, 0.5, 1.0))])   # the split, named
+def test_interior_ratio_auto_is_the_ring_width(mesh, contact, want):
     """mesh.interior_ratio auto keeps the interior at the band's ring width (what a case file meant before the key);
-    named, it sets the interior apart from the rings."""
+    named, it sets the interior apart from the rings. With contact and band_rings and front_ratio both auto,
+    sqrt_quadratic takes the contact band (schema.CONTACT_BAND)."""
     raw = minimal()
     raw["mesh"] = {"element": "sqrt_quadratic", "n_front": 72, **mesh}
-    raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0}
+    if contact:
+        raw["contact"] = {"friction": 0.3, "normal_pressure": 1.0}
     m = validate(raw)["mesh"]
     assert (m["band_rings"], m["front_ratio"], m["interior_ratio"]) == want
