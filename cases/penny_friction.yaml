@@ -14,9 +14,11 @@ load: {k2a: 1.0, tau: 1.0}        # k2a = shear wave number x a; tau = amplitude
 contact:
   friction: 0.3                   # k_tau, the Coulomb coefficient
   normal_pressure: 1.0            # q_n [Pa] pressing the faces together: g/tau = k_tau q_n / tau = 0.3
-# The default family (Δu = w·φ, φ quadratic per element, 72 front elements): a harmonic is assembled down to
-# 2 elements per shear wavelength (at k2a = 1: k = 1 … 29), the rest take the edge closure (the plane-wave
-# impedance with the half-plane response near the front, README, "The error of a friction result").
+# The default family (Δu = w·φ, φ quadratic per element) on the contact band: 64 front elements, the front
+# ring split in two rings of half its width (band_rings and front_ratio auto; schema.CONTACT_BAND). A harmonic
+# is assembled down to 2 elements per shear wavelength (at k2a = 1: k = 1 … 27), the rest take the edge
+# closure (the plane-wave impedance with the half-plane response near the front, README, "The error of a
+# friction result").
 # The first version's setting (piecewise constants, n_front 128): tests/cases/penny_friction_constant.yaml.
 mesh: {element: sqrt_quadratic, n_front: auto, band_rings: auto, front_grading: auto}
 solver: {symmetry: quarter}

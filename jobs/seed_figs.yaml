@@ -2,8 +2,9 @@
 # a/b = 1 and 2, curves: no contact, k_tau = 0.02 and 0.3 (q_n = 1, tau = 1: g/tau = k_tau).
 # One task per (b, k2a): its three friction values share the assembled and factorised harmonics.
 # The mesh is the base case's default (sqrt_quadratic, n_front auto): with friction values in a task, the
-# coarsest of 40-72 on which every harmonic is assembled (72 from k2a = 0.9 on the penny), shared by the
-# no-contact curve (within 0.1 % of the independent values for 0 <= k2a <= 6); with friction the error is
+# contact band (the front ring split in two: schema.CONTACT_BAND) on the coarsest of 40-64 on which every
+# harmonic is assembled, else 64 (from k2a = 0.9 on the penny), shared by the no-contact curve (within
+# 0.09 % of the independent values for 0 <= k2a <= 6); with friction the error is
 # mostly the edge closure of the harmonics the mesh cannot assemble (README, "The error of a friction result").
 #   python -m bie_mpi.sweep list jobs/seed_figs.yaml --dry-run
 #   python -m bie_mpi.sweep run jobs/seed_figs.yaml --jobs 2 --ranks 1      (or jobs/sweep.sbatch)

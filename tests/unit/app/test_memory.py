@@ -220,14 +220,14 @@ def test_error_estimate_counts_the_refined_mesh_and_the_doubled_harmonics():
 
 def test_memory_estimate_covers_a_seed_sweep_task():
     """jobs/seed_figs.yaml tasks 1 (penny, k2a = 0.1: n_front 40, 16 harmonics assembled) and 10 (k2a = 1:
-    n_front 72, 15 assembled), each with the unshifted H_1 of its no-contact curve, `/usr/bin/time` of
-    `mpirun -n 2 python -m bie_mpi.sweep task` (24 December 2026, fourth stop, malloc keeping the loop's
-    temporaries on the heap: runtime.environment): 0.252 and 0.739 GB peak per rank (23 December: 0.262 and
-    0.709); covered, overstated by at most 30 % (task 1: 26 %)."""
+    n_front 64, 14 assembled), both on the contact band's split front ring, each with the unshifted H_1 of
+    its no-contact curve, `/usr/bin/time` of `mpirun -n 2 python -m bie_mpi.sweep task` (25 December 2026,
+    eighth stop): 0.291 and 0.675 GB peak per rank (one ring, 24 December: 0.252 and 0.739); covered,
+    overstated by at most 30 % (task 1: 24 %, task 10: 19 %)."""
     from bie_mpi.app.sweep.estimate import estimate
     from bie_mpi.app.sweep.spec import FRICTION_KEY, check_spec, spec_case, tasks
     spec, base, _, _ = check_spec(str(REPO_ROOT / "jobs" / "seed_figs.yaml"))
-    for task, measured in ((1, 0.252e9), (10, 0.739e9)):
+    for task, measured in ((1, 0.291e9), (10, 0.675e9)):
         params = dict(tasks(spec)[task][1])
         mem = estimate(spec_case(spec, base, params, 0.02), spec[FRICTION_KEY])[0]
         assert measured <= mem <= 1.3 * measured, (task, mem)

@@ -12,15 +12,16 @@ def test_no_contact_curve_on_friction_factorisations_resolves_auto_as_contact():
     """In a sweep with friction values the no-contact curve is solved on the friction task's mesh and
     factorisation of H_1: `auto` then means one mesh (as with contact), so that its recorded case is
     what was solved and merge finds one solver setting; a no-contact-only sweep gets the mesh of its
-    wavelength (the default family at k2a = 3: n_front 48 against 72), and the friction runs' contact
-    keys choose the shared mesh."""
+    wavelength (the default family at k2a = 3: n_front 48, one ring, against the contact band's split 64),
+    and the friction runs' contact keys choose the shared mesh."""
     base = yaml.safe_load((REPO_ROOT / "cases" / "penny.yaml").read_text())
     base["load"]["k2a"] = 3.0
     contact = {"normal_pressure": 1.0}                      # the spec's contact: keys
     shared = task_case(base, {}, None, [None, 0.3], contact)
     alone = task_case(base, {}, None, [None], contact)
     with_friction = task_case(base, {}, 0.3, [None, 0.3], contact)
-    assert shared["mesh"]["n_front"] == 72 and alone["mesh"]["n_front"] == 48
+    assert shared["mesh"]["n_front"] == 64 and alone["mesh"]["n_front"] == 48
+    assert shared["mesh"]["band_rings"] == 2 and alone["mesh"]["band_rings"] == 1
     fewer = task_case(base, {}, None, [None, 0.3], {**contact, "harmonics": 4})     # k <= 7: k = 7 fits on 56
     assert fewer["mesh"]["n_front"] == 56
     assert shared["contact"] is None and with_friction["contact"]["friction"] == 0.3
