@@ -56,7 +56,8 @@ EDGE_KS = 10.0
 # load.k2a, else the family's 72. Measured (benchmarks/element_families.py, docs/performance.md, "Element
 # families"): every point with >= 12 per wavelength was within 0.036 % of the independent values (n_front
 # 24-96, k2a 0-6, both shapes); 40 is the floor for K(β) at 10 stations a quadrant, not for accuracy
-# (24 was within 0.02 % at k2a <= 2). With contact the mesh serves every harmonic: the family's value.
+# (24 was within 0.02 % at k2a <= 2). With contact the mesh serves every harmonic: the smallest on which every
+# harmonic is assembled (validate.wavelength_n_front), else the family's value or CONTACT_BAND's.
 WAVELENGTH_N_FRONTS = {"sqrt_quadratic": (40, 48, 56, 64)}
 WAVELENGTH_PPW = 12.0
 
