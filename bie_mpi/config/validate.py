@@ -6,17 +6,17 @@ import functools
 import math
 
 from ..bem import mesh as meshmod
-from .schema import (AUTO, CONTACT, CONTACT_BAND, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, MESH_HARMONICS, REQUIRED, RETIRED, SCHEMA,
-                     STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
+from .schema import (AUTO, CONTACT, CONTACT_BAND, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, MESH_HARMONICS, REQUIRED,
+                     RETIRED, SCHEMA, STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
 
 
 def wavelength_n_front(case, top=None):
     """n_front auto of a case whose family has WAVELENGTH_N_FRONTS: the smallest the band admits with
     >= WAVELENGTH_PPW elements per shear wavelength at load.k2a (bem.mesh.Mesh.h) and, with contact,
     top = (k, min_ppw): the highest harmonic below contact.closure_from's edge closure at >= min_ppw, so
-    that no harmonic is on the closure for want of elements; else the family's (FAMILY_AUTO), or the
-    contact band's on its split ring (CONTACT_BAND)
-    the band (band_rings, front_ratio, interior_ratio) and front_grading must be resolved."""
+    that no harmonic is on the closure for want of elements; else the family's (FAMILY_AUTO), or with
+    contact on the contact band's mesh its n_front (CONTACT_BAND). The band (band_rings, front_ratio,
+    interior_ratio) and front_grading must be resolved."""
     mesh, k2a = case["mesh"], case["load"]["k2a"]
     aspect = case["crack"]["b"] / case["crack"]["a"]
     lowest = meshmod.min_n_front(aspect, mesh["band_rings"], mesh["front_ratio"])
