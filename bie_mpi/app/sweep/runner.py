@@ -27,8 +27,9 @@ from .status import DONE, task_state
 STOP_GRACE = 5.0
 
 
-def _summary(spec, folder, params):
-    """`label K_II/K_st(0)/K_III/K_st(90) (iterations)` per friction value, from the task file."""
+def task_summary(spec, folder, params):
+    """`label K_II/K_st(0)/K_III/K_st(90) (iterations)` per friction value, from the task file, with
+    `NOT CONVERGED` after a loop that stopped unconverged (its file says converged = False)."""
     import h5py
     parts = []
     try:
@@ -37,8 +38,9 @@ def _summary(spec, folder, params):
                 a = f[f"{label(friction)}/sif"].attrs
                 it = f"{label(friction)}/convergence"
                 iters = f" ({int(f[it].attrs['iterations'])} it)" if it in f else ""
+                failed = "" if bool(a.get("converged", True)) else " NOT CONVERGED"
                 parts.append(f"{label(friction)} {a['KII_max_over_static_beta0']:.4f}/"
-                             f"{a['KIII_max_over_static_beta90']:.4f}{iters}")
+                             f"{a['KIII_max_over_static_beta90']:.4f}{iters}{failed}")
     except (OSError, KeyError):
         return "(task file unreadable)"
     return ", ".join(parts)
@@ -218,7 +220,7 @@ def run_all(spec_path, spec, base, folder, jobs, ranks, only, force=False):
         todo_est = sum(est[t] for p in pools for t, _ in p.left) + sum(est[t] for x in workers for t in x.left)
         left = _eta(done_est, done_wall, todo_est, sum(est[x.current] for x in workers if x.current is not None), jobs)
         line = (_failure(task_id, rc, wall, w.log_path(task_id)) if rc else
-                f"task {task_id} done in {wall:.1f} s: {_summary(spec, folder, w.params[task_id])}")
+                f"task {task_id} done in {wall:.1f} s: {task_summary(spec, folder, w.params[task_id])}")
         print(f"bie_mpi.sweep: [{n_done}/{len(est)}, {_clock(time.perf_counter() - t0)}"
               f"{'' if left is None else ', ETA ' + _clock(left)}] {line}", flush=True)
         if rc:

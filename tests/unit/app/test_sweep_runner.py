@@ -1,11 +1,11 @@
 """app.sweep.runner in process: the worker's output cut into the tasks' logs at its start/end lines, a
 failed task's late stderr line (forwarded apart from stdout) kept in its log before its summary, a
 worker that dies in a task failing that task only, each worker fed its next task as it ends one: the
-longest left on its mesh, else the longest left."""
+longest left on its mesh, else the longest left; a task's summary line names an unconverged loop."""
 from pathlib import Path
 
 from bie_mpi.app.sweep.pool import TaskPool, task_pools
-from bie_mpi.app.sweep.runner import Worker, handle_output
+from bie_mpi.app.sweep.runner import Worker, handle_output, task_summary
 from bie_mpi.app.sweep.spec import MARK
 
 
@@ -131,3 +131,22 @@ def test_the_pools_group_the_tasks_by_their_petsc_options():
     spec, base, _, todo = check_spec(str(Path(__file__).parents[3] / "jobs" / "seed_figs.yaml"))
     pools = task_pools(spec, base, todo[:5], {t: 1.0 for t, _ in todo[:5]})
     assert len(pools) == 1 and sorted(t for t, _ in pools[0].left) == [t for t, _ in todo[:5]]
+
+
+def test_summary_names_an_unconverged_loop(tmp_path):
+    """The runner's `task N done` line: K ratios and iterations per friction value, and NOT CONVERGED after
+    a loop whose file says converged = False (a/b = 2, k2a 1, contact.step 2.8, kτ 0.02 ran to max_iter with
+    K/K_st ~ 1e6: benchmarks/contact_step_band.yaml), not after a converged one or the no-contact run."""
+    import h5py
+    spec = {"vary": {"load.k2a": [1.0]}, "output": "out", "friction": [None, 0.02, 0.3]}
+    (tmp_path / "out").mkdir()
+    with h5py.File(tmp_path / "out" / "task_base.h5", "w") as f:
+        for name, conv, it in (("no_contact", None, None), ("k_tau=0.02", False, 3000), ("k_tau=0.3", True, 125)):
+            a = f.create_group(f"{name}/sif").attrs
+            a["KII_max_over_static_beta0"], a["KIII_max_over_static_beta90"] = 1.25, 0.5
+            if conv is not None:
+                a["converged"] = conv
+                f.create_group(f"{name}/convergence").attrs["iterations"] = it
+    line = task_summary(spec, str(tmp_path), {"load.k2a": 1.0})
+    assert line == ("no_contact 1.2500/0.5000, k_tau=0.02 1.2500/0.5000 (3000 it) NOT CONVERGED, "
+                    "k_tau=0.3 1.2500/0.5000 (125 it)")
