@@ -30,10 +30,11 @@ COMM = MPI.COMM_SELF
 
 
 # The element families the loop is checked on, with their test meshes (sqrt_quadratic: the default
-# family, on a coarse mesh of its own; its static solution is exact, so its checks are sharper; and on
-# that mesh with its front ring split in two, the interior kept: mesh.interior_ratio).
+# family, on a coarse mesh of its own with one ring, named, since with contact `auto` gives the contact band;
+# its static solution is exact, so its checks are sharper; and on that mesh with its front ring split in
+# two, the interior kept: the contact band, schema.CONTACT_BAND).
 FAMILY_MESH = {"constant": {"element": "constant", "n_front": 64},
-               "sqrt_quadratic": {"element": "sqrt_quadratic", "n_front": 40},
+               "sqrt_quadratic": {"element": "sqrt_quadratic", "n_front": 40, "band_rings": 1, "front_ratio": 1.0},
                "sqrt_quadratic_split": {"element": "sqrt_quadratic", "n_front": 40, "band_rings": 2,
                                         "front_ratio": 0.5, "interior_ratio": 1.0}}
 
