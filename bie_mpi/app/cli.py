@@ -162,6 +162,17 @@ def _start(case, mesh, comm, ranks_on_node, petsc_args, allow):
     return None
 
 
+def why_not_converged(c, conv):
+    """The end of the line naming why the loop stopped (convergence attr `stopped`, solvers.friction.solve)."""
+    from ..solvers import friction
+    done = conv["iterations"]
+    return {"non-finite": f"diverged after {done} finite iterations (a non-finite residual)",
+            "diverged": f"diverged after {done} iterations (its residual grew past {friction.DIVERGED:g} × its best)",
+            "stalled": f"stalled after {done} iterations (its best residual had not fallen in {friction.STALLED})",
+            }.get(conv.get("stopped"),
+                  f"did not reach contact.tol = {c['tol']:g} in contact.max_iter = {c['max_iter']} iterations")
+
+
 def _solve(case, comm):
     """Run the case; exit status 0, 3 (not converged) or 1 (every rank taken down)."""
     from ..results import writer
@@ -172,9 +183,7 @@ def _solve(case, comm):
         result = run_case(case, comm, output=case["output"]["path"])
         if not comm.bcast(result is None or result.convergence is None or result.convergence["converged"], root=0):
             if comm.rank == 0:
-                c, done = case["contact"], result.convergence["iterations"]
-                why = (f"diverged after {done} finite iterations (a non-finite residual)" if done < c["max_iter"]
-                       else f"did not reach contact.tol = {c['tol']:g} in contact.max_iter = {c['max_iter']} iterations")
+                why = why_not_converged(case["contact"], result.convergence)
                 _error(f"the friction loop {why}; last finite state written with converged = false to "
                        f"{case['output']['path']}")
             return 3

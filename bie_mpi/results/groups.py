@@ -74,6 +74,6 @@ def contact_groups(st, grid, state, g):
                           "orders": grid.orders, "theta": grid.theta}),
         "convergence": ({"history": state["history"]},
                         {"iterations": state["iterations"], "converged": state["converged"],
-                         "residual": state["history"][-1], "tol": c["tol"]}),
+                         "residual": state["history"][-1], "tol": c["tol"], "stopped": state["stopped"]}),
         "energy": ({}, energy),
     }

@@ -35,10 +35,18 @@ restart when the residual grows. Residual: max over elements and samples of |y �
 import numpy as np
 import scipy.fft
 
+from .anderson import Anderson
+
 # Anderson restarts its history when the residual exceeds this factor times the best so far.
 ANDERSON_RESTART = 10.0
 # The residual is relative to g, but never to less than this (units τ): below it rounding wins.
 G_FLOOR = 1e-3
+# A loop stops, not converged, when its residual exceeds DIVERGED × its best so far ("diverged"), or when its
+# best has not fallen for STALLED iterations ("stalled"). Over 835 converged loops on record the residual rose
+# to at most 2.7 × the best and the best went at most 96 iterations without falling (docs/performance.md,
+# "Divergence test").
+DIVERGED = 100.0
+STALLED = 300
 
 
 def odd_orders(count):
@@ -136,60 +144,13 @@ def project_disk(z, g):
     return z * np.minimum(1.0, g / np.maximum(magnitude(z), 1e-300))[..., None]
 
 
-class Anderson:
-    """Anderson mixing (type II) of a fixed-point map z ↦ z + f(z) of real iterates (the loop's time samples),
-    memory m (0 = plain iteration):
-    z ← z + f − Σ_i c_i (Δz_i + Δf_i), c = argmin ‖f − Σ_i c_i Δf_i‖, from the normal equations
-    G c = (Δf_i·f) with the Gram matrix G_ij = Δf_i·Δf_j kept from step to step (one new row per step:
-    O(n m) work instead of an n × m least squares; G solved by the SVD least squares, so a nearly
-    dependent history is cut off, not amplified). The history (Δf_i and Δz_i + Δf_i) lives in two (m, n)
-    arrays written cyclically, the oldest overwritten (the least squares does not depend on the order of
-    its columns): the Gram row, the normal equations' right-hand side and the update are one product each."""
-
-    def __init__(self, m):
-        self.m = m
-        self.df = self.dzf = None
-        self.restart()
-
-    def step(self, z, f):
-        if self.m == 0:
-            return z + f
-        zf, ff = z.reshape(-1), f.reshape(-1)
-        if self.last is not None:
-            if self.df is None or self.df.shape[1] != zf.size:
-                self.df, self.dzf = np.empty((self.m, zf.size)), np.empty((self.m, zf.size))
-            j = self.next
-            np.subtract(ff, self.last[1], out=self.df[j])
-            np.add(zf - self.last[0], self.df[j], out=self.dzf[j])
-            self.used = min(self.used + 1, self.m)
-            self.gram[j, :self.used] = self.gram[:self.used, j] = self.df[:self.used] @ self.df[j]
-            self.next = (j + 1) % self.m
-        self.last = (zf, ff)
-        if not self.used:
-            return z + f
-        n = self.used
-        c = np.linalg.lstsq(self.gram[:n, :n], self.df[:n] @ ff, rcond=None)[0]
-        return (zf + ff - c @ self.dzf[:n]).reshape(z.shape)
-
-    def restart(self):
-        self.gram, self.used, self.next, self.last = np.zeros((self.m, self.m)), 0, 0, None
-
-
-def _mix(acc, z, f):
-    """The next iterate; a failed least-squares mix (LinAlgError) restarts Anderson with a plain step."""
-    try:
-        return acc.step(z, f)
-    except np.linalg.LinAlgError:
-        acc.restart()
-        return z + f
-
-
 def solve(hset, grid, n_el, g, opts, comm, log):
     """Douglas–Rachford/Anderson loop; rank 0 computes, all ranks take part in `hset.apply`.
 
     Returns on rank 0 a dict: du_hat (K, N, 2), q (Nt, N, 2), y (Nt, N, 2), history, converged, iterations.
     A non-finite residual (a diverging iteration) stops the loop at the last finite state, not converged;
     `iterations` counts the finite iterates (0 when the first diverged: the full-stick start, history [inf]).
+    `stopped` says why it ended: "converged", "non-finite", "diverged" or "stalled" (DIVERGED, STALLED), "max_iter".
     """
     return solve_many(hset, grid, n_el, [g], opts, comm, log)[0]
 
@@ -202,7 +163,7 @@ class _Loop:
         # from full stick (q = −p*), or from another loop's final z on the same samples and elements
         self.z = -grid.loop_samples(p_hat) if start is None else np.array(start)
         self.acc = Anderson(opts["anderson"])
-        self.history, self.best, self.converged = [], np.inf, False
+        self.history, self.best, self.best_it, self.converged, self.stopped = [], np.inf, 0, False, "max_iter"
         # (Δû, q, y) of the last finite iterate; before any: no slip, full stick
         self.last = (np.zeros_like(p_hat), self.z, self.z.copy())
 
@@ -220,23 +181,39 @@ class _Loop:
         if not np.isfinite(res) or not np.all(np.isfinite(du_hat)):
             log(f"friction iteration {it:5d}: the iteration diverged (residual {res}); stopped at the last "
                 f"finite state, not converged")
+            self.stopped = "non-finite"
             return True
         self.history.append(res)
         if it % opts["report_every"] == 0 or res < opts["tol"] or it == opts["max_iter"]:
             log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")
         self.last = (du_hat.reshape(K, n_el, 2), self.q, y)
         self.converged = res < opts["tol"]
+        if self.converged or self._gave_up(it, res, log):
+            self.stopped = "converged" if self.converged else self.stopped
+            return True
         if res > ANDERSON_RESTART * self.best:
             self.acc.restart()
-        self.best = min(self.best, res)
-        self.z = _mix(self.acc, self.z, f)
-        return self.converged
+        if res < self.best:
+            self.best, self.best_it = res, it
+        self.z = self.acc.safe_step(self.z, f)
+        return False
+
+    def _gave_up(self, it, res, log):
+        """True (and `stopped` set, one log line) when the residual left DIVERGED × its best or the best stalled."""
+        if res > DIVERGED * self.best:
+            self.stopped, why = "diverged", f"the residual {res:.3e} exceeds {DIVERGED:g} × its best {self.best:.3e}"
+        elif it - self.best_it >= STALLED:
+            self.stopped, why = "stalled", f"its best {self.best:.3e} (iteration {self.best_it}) has not fallen in {STALLED}"
+        else:
+            return False
+        log(f"friction iteration {it:5d}: {why}; stopped, not converged")
+        return True
 
     def result(self):
         """The dict of `solve`; history [inf] when no iterate was finite."""
         du_hat, q, y = self.last
         return {"du_hat": du_hat, "q": self.grid.full(q), "y": self.grid.full(y), "history": np.array(self.history or [np.inf]),
-                "converged": self.converged, "iterations": len(self.history), "z": self.z}
+                "converged": self.converged, "iterations": len(self.history), "z": self.z, "stopped": self.stopped}
 
 
 def solve_many(hset, grid, n_el, gs, opts, comm, log, starts=None):

@@ -77,7 +77,9 @@ def test_not_converged_exit_and_file(tmp_path):
     out, res = _run(tmp_path, 2, "short", extra=["--set", "contact.max_iter=3"], expect=3)
     lines = [ln for ln in res.stderr.splitlines() if ln.startswith("bie_mpi")]  # mpirun adds its own notice
     assert len(lines) == 1 and lines[0].startswith("bie_mpi: error:") and "converged = false" in lines[0]
+    assert "did not reach contact.tol = " in lines[0]
     assert "Traceback" not in res.stderr
     with h5py.File(out, "r") as f:
         assert not bool(f["convergence"].attrs["converged"]) and f["convergence"].attrs["iterations"] == 3
+        assert f["convergence"].attrs["stopped"] == "max_iter"
     assert not [p for p in os.listdir(tmp_path) if ".tmp-" in p]

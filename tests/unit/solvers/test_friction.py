@@ -157,7 +157,7 @@ def test_quasi_static_jenkins(quasi_static, g):
     (exact at k2a = 0 up to the loop tolerance; at 0.05 inertia and radiation add O(k2a²))."""
     st, runs = quasi_static
     grid, state = runs[g]
-    assert state["converged"]
+    assert state["converged"] and state["stopped"] == "converged"
     # the mesh's own static SIF (no contact), so that the check is on the loop, not the mesh
     static_k = np.abs(st.sif(_static_solution(st))[0])
     ratio = _k_ratio_samples(st, grid, state, static_k)
@@ -257,7 +257,7 @@ def test_not_converged_is_reported():
     groups, _ = _contact(st, COMM)
     attrs = groups["convergence"][1]
     assert attrs["converged"] is False or attrs["converged"] == np.False_
-    assert attrs["iterations"] == 3
+    assert attrs["iterations"] == 3 and attrs["stopped"] == "max_iter"
 
 
 def test_start_from_a_fixed_point_stays_there():

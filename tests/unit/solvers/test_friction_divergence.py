@@ -86,3 +86,59 @@ def test_a_finite_run_to_max_iter_is_not_converged_either():
     hset = FakeHarmonics(finite=10 ** 9)
     _, state, _ = run(hset, max_iter=12)
     assert hset.calls == 12 and state["iterations"] == 12 and state["converged"] is False and finite(state)
+
+
+class Scripted:
+    """`apply(rhs)` → Δu = 0 and H Δu = p̂* + s_n Û (Û: harmonic 1, (1, 0) at every element), so that y(θ) =
+    s_n cos θ e1 whatever the iterate: the residual is s_n / g to within 1 (|q| ≤ g), s_n = scale(n) at call n."""
+
+    def __init__(self, scale):
+        self.scale, self.calls = scale, 0
+
+    def apply(self, rhs):
+        self.calls += 1
+        u = np.zeros((HARMONICS, N_EL, 2), dtype=complex)
+        u[0, :, 0] = self.scale(self.calls)
+        return np.zeros_like(rhs), (friction.load_hat(u.shape) + u).reshape(rhs.shape)
+
+
+G, BIG = 0.3, 1e5     # s_n ≥ BIG g: the projection's share of the residual (≤ 1) is below every step scripted here
+
+
+def test_a_growing_residual_stops_as_diverged():
+    """s_n = BIG g · 2^(n−1): the loop stops at the first residual above DIVERGED × its best (the first one)."""
+    hset = Scripted(lambda n: BIG * G * 2.0 ** (n - 1))
+    _, state, logged = run(hset, max_iter=1000)
+    h = state["history"]
+    expected = 1 + int(np.ceil(np.log2(friction.DIVERGED)))      # 2^(n−1) first above DIVERGED: n = 8
+    assert state["stopped"] == "diverged" and state["converged"] is False
+    assert hset.calls == state["iterations"] == expected
+    assert h[-1] > friction.DIVERGED * h[0] and np.all(h[:-1] <= friction.DIVERGED * h[0])
+    assert any("exceeds" in m and "not converged" in m for m in logged), logged
+
+
+def test_a_residual_that_never_falls_stops_as_stalled():
+    """s_n rises slowly (1.3× over the whole run: never DIVERGED): the best stays the first, and the loop stops
+    STALLED iterations after it. Plain steps (anderson 0): Anderson's extrapolation of this scripted map, whose
+    residual ignores the iterate, overflows z within the run (the non-finite stop, tested above)."""
+    hset = Scripted(lambda n: BIG * G * (1 + 1e-3 * n))
+    _, state, logged = run(hset, max_iter=10 * friction.STALLED, anderson=0)
+    assert state["stopped"] == "stalled" and state["converged"] is False
+    assert hset.calls == state["iterations"] == 1 + friction.STALLED
+    assert np.argmin(state["history"]) == 0
+    assert any("has not fallen" in m for m in logged), logged
+
+
+def test_rises_below_the_bound_do_not_stop_the_loop():
+    """A residual alternating between 1 and DIVERGED / 2 times its best runs on to max_iter."""
+    hset = Scripted(lambda n: BIG * G * (1.0 if n % 2 else friction.DIVERGED / 2))
+    _, state, _ = run(hset, max_iter=40)
+    assert state["stopped"] == "max_iter" and hset.calls == 40 and state["converged"] is False
+
+
+@pytest.mark.parametrize("stopped", ["non-finite", "max_iter"])
+def test_every_end_is_named(stopped):
+    """(A converged loop says "converged": tests/unit/solvers/test_friction.py.)"""
+    hset = FakeHarmonics(finite=2 if stopped == "non-finite" else 10 ** 9)
+    _, state, _ = run(hset, max_iter=5)
+    assert state["stopped"] == stopped and state["converged"] is False
