@@ -29,7 +29,7 @@ STOP_GRACE = 5.0
 
 def task_summary(spec, folder, params):
     """`label K_II/K_st(0)/K_III/K_st(90) (iterations)` per friction value, from the task file, with
-    `NOT CONVERGED` after a loop that stopped unconverged (its file says converged = False)."""
+    `NOT CONVERGED (how it stopped)` after a loop that stopped unconverged (its file says converged = False)."""
     import h5py
     parts = []
     try:
@@ -38,7 +38,8 @@ def task_summary(spec, folder, params):
                 a = f[f"{label(friction)}/sif"].attrs
                 it = f"{label(friction)}/convergence"
                 iters = f" ({int(f[it].attrs['iterations'])} it)" if it in f else ""
-                failed = "" if bool(a.get("converged", True)) else " NOT CONVERGED"
+                why = f" ({f[it].attrs['stopped']})" if it in f and "stopped" in f[it].attrs else ""
+                failed = "" if bool(a.get("converged", True)) else f" NOT CONVERGED{why}"
                 parts.append(f"{label(friction)} {a['KII_max_over_static_beta0']:.4f}/"
                              f"{a['KIII_max_over_static_beta90']:.4f}{iters}{failed}")
     except (OSError, KeyError):

@@ -136,7 +136,8 @@ def test_the_pools_group_the_tasks_by_their_petsc_options():
 def test_summary_names_an_unconverged_loop(tmp_path):
     """The runner's `task N done` line: K ratios and iterations per friction value, and NOT CONVERGED after
     a loop whose file says converged = False (a/b = 2, k2a 1, contact.step 2.8, kτ 0.02 ran to max_iter with
-    K/K_st ~ 1e6: benchmarks/contact_step_band.yaml), not after a converged one or the no-contact run."""
+    K/K_st ~ 1e6: benchmarks/contact_step_band.yaml; it now stops as stalled after 496), with how it stopped
+    when the file says, not after a converged one or the no-contact run."""
     import h5py
     spec = {"vary": {"load.k2a": [1.0]}, "output": "out", "friction": [None, 0.02, 0.3]}
     (tmp_path / "out").mkdir()
@@ -150,3 +151,7 @@ def test_summary_names_an_unconverged_loop(tmp_path):
     line = task_summary(spec, str(tmp_path), {"load.k2a": 1.0})
     assert line == ("no_contact 1.2500/0.5000, k_tau=0.02 1.2500/0.5000 (3000 it) NOT CONVERGED, "
                     "k_tau=0.3 1.2500/0.5000 (125 it)")
+    with h5py.File(tmp_path / "out" / "task_base.h5", "a") as f:
+        f["k_tau=0.02/convergence"].attrs["stopped"] = "stalled"
+    line = task_summary(spec, str(tmp_path), {"load.k2a": 1.0})
+    assert "k_tau=0.02 1.2500/0.5000 (3000 it) NOT CONVERGED (stalled), k_tau=0.3" in line
