@@ -32,7 +32,7 @@ SPEC = os.path.join(os.path.dirname(__file__), "..", "jobs", "seed_figs.yaml")
 TOL = 1e-6
 
 
-def _case(b, k2a, n_front):
+def seed_case(b, k2a, n_front):
     """The seed sweep's case at (b, k2a) on n_front front pieces, 2K harmonics, closure_from refined as the
     estimate's finer mesh has it when n_front is not the run's."""
     spec, base, _, _ = check_spec(SPEC)
@@ -58,14 +58,14 @@ def _peaks(st, grid, hset, closed, strengths, comm):
 
 def point(b, k2a, comm):
     """{mesh n_front: {"held": peaks, "own": peaks, "assembled": [held, own]}} at one point."""
-    base_case, strengths = _case(b, k2a, None)
+    base_case, strengths = seed_case(b, k2a, None)
     n0 = base_case["mesh"]["n_front"]
     meshes = [n0, config.refined_n_front(n0), config.refined_n_front(config.refined_n_front(n0))]
     grid = friction.TimeGrid(friction.odd_orders(base_case["contact"]["harmonics"]))
     held = Setting(base_case).closed_orders(grid.orders)
     out = {}
     for n in meshes:
-        case, _ = _case(b, k2a, n)
+        case, _ = seed_case(b, k2a, n)
         st = Setting(case)
         shifts = case["contact"]["step"] * grid.rate
         hset = HarmonicSet(comm, st.operator, st.n, grid.orders, shifts, held)
