@@ -53,21 +53,22 @@ def _case(n_front, symmetry, aspect, k2a, harmonics, g, out):
             config.build_case(aspect, k2a, friction=g, contact={"harmonics": harmonics}, **keys))
 
 
-def _gemm(comm):
-    """Sum over ranks of the zgemm rate [GFLOP/s], every rank multiplying at the same time."""
+def _gemm(comm, n=GEMM_N):
+    """Sum over ranks of the zgemm rate [GFLOP/s] of n × n products, every rank multiplying at the same time."""
     import numpy as np
     rng = np.random.default_rng(comm.rank)
-    a = rng.standard_normal((GEMM_N, GEMM_N)) + 1j * rng.standard_normal((GEMM_N, GEMM_N))
+    a = rng.standard_normal((n, n)) + 1j * rng.standard_normal((n, n))
     b = a.T.copy()
-    a[:GEMM_WARMUP, :GEMM_WARMUP] @ b[:GEMM_WARMUP, :GEMM_WARMUP]
+    w = min(GEMM_WARMUP, n)
+    a[:w, :w] @ b[:w, :w]
     best = float("inf")
     for _ in range(2):
         comm.Barrier()
         t0 = time.perf_counter()
         a @ b
         best = min(best, time.perf_counter() - t0)
-    rates = comm.allgather(8.0 * GEMM_N ** 3 / best / 1e9)
-    return {"gflops": float(sum(rates)), "per_rank": [float(r) for r in rates], "n": GEMM_N}
+    rates = comm.allgather(8.0 * n ** 3 / best / 1e9)
+    return {"gflops": float(sum(rates)), "per_rank": [float(r) for r in rates], "n": n}
 
 
 def _timed_write(path, case, comm, groups):
@@ -151,7 +152,7 @@ def worker(args):
         from bie_mpi.bem import mesh as meshmod
         n_el = meshmod.build(free).n
         fig = {"n_front": args.n_front, "symmetry": args.symmetry, "ranks": comm.size, "aspect": args.aspect,
-               "k2a": args.k2a, "n_elements": n_el, "n_unknowns": 2 * n_el, "gemm": _gemm(comm),
+               "k2a": args.k2a, "n_elements": n_el, "n_unknowns": 2 * n_el, "gemm": _gemm(comm, args.gemm_n),
                "no_contact": _no_contact_best(free, comm, os.path.join(tmp, "free.h5")),
                "contact": _contact(contact, comm, os.path.join(tmp, "contact.h5"))}
         rss = comm.gather(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024, root=0)
@@ -169,7 +170,7 @@ def _launch(ranks, n_front, symmetry, args):
     mpirun = os.environ.get("BIE_MPIRUN", "mpirun")
     cmd = [mpirun, "-n", str(ranks), sys.executable, "-m", "bie_mpi.bench", "worker", "--n-front", str(n_front),
            "--symmetry", symmetry, "--aspect", str(args.aspect), "--k2a", str(args.k2a),
-           "--harmonics", str(args.harmonics), "--g", str(args.g), "--out", out]
+           "--harmonics", str(args.harmonics), "--g", str(args.g), "--gemm-n", str(args.gemm_n), "--out", out]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=WORKER_TIMEOUT)
     if proc.returncode != 0:
@@ -270,6 +271,8 @@ def main(argv=None):
     p.add_argument("--harmonics", type=int, default=2, help="odd harmonics of the contact case")
     p.add_argument("--g", type=float, default=0.3, help="kτ (q_n = τ = 1) of the contact case")
     p.add_argument("--json", help="write the figures here")
+    p.add_argument("--gemm-n", type=int, default=GEMM_N,
+                   help=f"size of the zgemm ceiling's products (default {GEMM_N}; the tests take a small one)")
     p.add_argument("--n-front", type=int, help=argparse.SUPPRESS)
     p.add_argument("--symmetry", default="quarter", help=argparse.SUPPRESS)
     p.add_argument("--out", help=argparse.SUPPRESS)

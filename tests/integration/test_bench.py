@@ -12,8 +12,9 @@ from mpi_util import REPO_ROOT, has_scalar, mpi_env, mpirun_executable, python_e
 pytestmark = pytest.mark.skipif(not has_scalar("complex"), reason=skip_reason("complex"))
 
 HEADLINE = ("gemm_gflops", "lu_gflops", "assembly_s", "factor_s", "iteration_s", "total_s", "n_unknowns", "ranks")
-# The smallest meshes the default band (4 rings) allows; ~40 s for the whole bench here.
-SIZES, FULL = "56,64,72,80", "56"
+# The smallest meshes the 4-ring band of build_case's element (piecewise constants) allows, and a small zgemm
+# ceiling: its 2048² products took 11 of each worker's 20 s here (the bench 3 min in all, 1.4 min with 256²).
+SIZES, FULL, GEMM_N = "56,64,72,80", "56", "256"
 
 
 def _machine():
@@ -29,7 +30,7 @@ def bench(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "bench.json"
     env = mpi_env("complex", {"BIE_MPIRUN": mpirun_executable()})
     proc = run_command([python_executable(), "-m", "bie_mpi.bench", "--sizes", SIZES, "--ranks", "1,2",
-                        "--full-sizes", FULL, "--json", out], env=env, timeout=300)
+                        "--full-sizes", FULL, "--gemm-n", GEMM_N, "--json", out], env=env, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     return json.loads(out.read_text()), proc.stdout
 

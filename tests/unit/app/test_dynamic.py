@@ -37,9 +37,10 @@ SECOND_DIFF_TOL = 0.35
 # Stronger smoothness check: a cubic spline through the 0.5-step samples must predict independently
 # solved midpoints k2a = 0.25, ..., 5.75; measured worst 0.56 % (K_II), 0.89 % (K_III); bound 2 %.
 MIDPOINT_TOL = 0.02
-# n_front 96 vs 160, every k2a: measured worst 1.1 % (K_II, k2a = 6) and 2.4 % (K_III, k2a = 5):
-# the error grows with k2a (fewer elements per wavelength). Bound 3 %.
-REFINE_TOL = 0.03
+# n_front 96 vs 128, every k2a: measured worst 0.70 % (K_II, k2a = 6) and 1.6 % (K_III, k2a = 4.5):
+# the error grows with k2a (fewer elements per wavelength). Bound 2.5 %. (96 vs 160 was measured 1.1 % and
+# 2.4 %; 128 takes half the time of 160, 28 s here.)
+REFINE_TOL = 0.025
 # Hybrid vs closed-form kernel at k2a = 3, relative to max |K|: the closed form cancels like
 # ~10 eps/(k2 r)^4 at the small k2 r of the self and near-element quadrature points (kernels.py),
 # measured 1.3e-8 (n_front 64) and 1.1e-7 (128), growing with refinement; the hybrid is the fix.
@@ -123,11 +124,11 @@ def test_curve_midpoints_follow_spline():
 
 
 def test_curve_converges_under_refinement():
-    c64, c96, c160 = curve(64), curve(96), curve(160)
-    rel = np.abs(c160 - c96) / np.abs(c160)
+    c64, c96, c128 = curve(64), curve(96), curve(128)
+    rel = np.abs(c128 - c96) / np.abs(c128)
     assert rel.max() < REFINE_TOL, rel.max(axis=0)
-    d_coarse = np.abs(c96 - c64).mean(axis=0)
-    d_fine = np.abs(c160 - c96).mean(axis=0)
+    d_coarse = np.abs(c96 - c64).mean(axis=0)     # measured 0.0051 / 0.0137 (K_II / K_III)
+    d_fine = np.abs(c128 - c96).mean(axis=0)      # 0.0017 / 0.0050
     assert np.all(d_fine < d_coarse), (d_coarse, d_fine)
 
 
