@@ -92,15 +92,7 @@ def main():
     p.add_argument("--json", help="results file (resumed)")
     args = p.parse_args()
     comm = MPI.COMM_WORLD
-    runs = harness.load_runs(args.json, comm) if args.json else []
-    for item in args.points.split(","):
-        b, k2a = (float(v) for v in item.split(":"))
-        if f"b={b:g} k2a={k2a:g}" not in {r["key"] for r in runs}:
-            res = point(b, k2a, args.n_front, comm)
-            if comm.rank == 0:
-                runs.append(res)
-                if args.json:
-                    harness.save_runs(args.json, runs)
+    runs = harness.resume_points(args.points, args.json, comm, lambda b, k2a, c: point(b, k2a, args.n_front, c))
     if comm.rank == 0:
         print("\n".join(summary(runs)))
 

@@ -75,6 +75,25 @@ def save_runs(path, runs):
     os.replace(path + ".tmp", path)
 
 
+def resume_points(points, path, comm, compute):
+    """The runs of the resumable result file `path` (None: none) and of each point "b/a:k2a" of `points` (comma-
+    separated) it lacks, computed by compute(b, k2a, comm) (collective; rank 0's run kept) and the file rewritten
+    after each; the runs on rank 0."""
+    runs = load_runs(path, comm) if path else []
+    done = {r["key"] for r in runs}
+    for item in points.split(","):
+        b, k2a = (float(v) for v in item.split(":"))
+        key = f"b={b:g} k2a={k2a:g}"
+        if key not in done:
+            done.add(key)
+            run = compute(b, k2a, comm)
+            if comm.rank == 0:
+                runs.append(run)
+                if path:
+                    save_runs(path, runs)
+    return runs
+
+
 def _auto_or(typ):
     """An argument type: `auto` or a number."""
     return lambda text: text if text == "auto" else typ(text)

@@ -114,13 +114,7 @@ def main():
     p.add_argument("--json", help="results file (resumed)")
     args = p.parse_args()
     comm = MPI.COMM_WORLD
-    runs = harness.load_runs(args.json, comm) if args.json else []
-    for item in args.points.split(","):
-        b, k2a = (float(v) for v in item.split(":"))
-        if f"b={b:g} k2a={k2a:g}" not in {r["key"] for r in runs}:
-            runs.append(point(b, k2a, comm))
-            if comm.rank == 0 and args.json:
-                harness.save_runs(args.json, runs)
+    runs = harness.resume_points(args.points, args.json, comm, point)
     if comm.rank == 0:
         print("\n".join(summary(runs)))
 
