@@ -59,8 +59,7 @@ def _gemm(comm, n=GEMM_N):
     rng = np.random.default_rng(comm.rank)
     a = rng.standard_normal((n, n)) + 1j * rng.standard_normal((n, n))
     b = a.T.copy()
-    w = min(GEMM_WARMUP, n)
-    a[:w, :w] @ b[:w, :w]
+    a[:GEMM_WARMUP, :GEMM_WARMUP] @ b[:GEMM_WARMUP, :GEMM_WARMUP]       # (clipped to n for a smaller n)
     best = float("inf")
     for _ in range(2):
         comm.Barrier()
@@ -271,8 +270,7 @@ def main(argv=None):
     p.add_argument("--harmonics", type=int, default=2, help="odd harmonics of the contact case")
     p.add_argument("--g", type=float, default=0.3, help="kτ (q_n = τ = 1) of the contact case")
     p.add_argument("--json", help="write the figures here")
-    p.add_argument("--gemm-n", type=int, default=GEMM_N,
-                   help=f"size of the zgemm ceiling's products (default {GEMM_N}; the tests take a small one)")
+    p.add_argument("--gemm-n", type=int, default=GEMM_N, help=f"zgemm ceiling's size (default {GEMM_N}; tests: small)")
     p.add_argument("--n-front", type=int, help=argparse.SUPPRESS)
     p.add_argument("--symmetry", default="quarter", help=argparse.SUPPRESS)
     p.add_argument("--out", help=argparse.SUPPRESS)
