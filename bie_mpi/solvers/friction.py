@@ -188,15 +188,15 @@ class _Loop:
             log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")
         self.last = (du_hat.reshape(K, n_el, 2), self.q, y)
         self.converged = res < opts["tol"]
-        if self.converged or self._gave_up(it, res, log):
-            self.stopped = "converged" if self.converged else self.stopped
-            return True
+        gave_up = not self.converged and self._gave_up(it, res, log)
+        if self.converged:
+            self.stopped = "converged"
         if res > ANDERSON_RESTART * self.best:
             self.acc.restart()
         if res < self.best:
             self.best, self.best_it = res, it
-        self.z = self.acc.safe_step(self.z, f)
-        return False
+        self.z = self.acc.safe_step(self.z, f)      # also after the last iterate: the "z" a warm start takes
+        return self.converged or gave_up
 
     def _gave_up(self, it, res, log):
         """True (and `stopped` set, one log line) when the residual left DIVERGED × its best or the best stalled."""
