@@ -22,6 +22,7 @@ from mpi4py import MPI  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bie_mpi import config  # noqa: E402
+from bie_mpi.app.estimate import peak  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.solvers import friction  # noqa: E402
 from bie_mpi.solvers.harmonics import HarmonicSet  # noqa: E402
@@ -43,17 +44,17 @@ def point(b, k2a, n_fine, comm):
     k_r = first_closed(seed_case(b, k2a, config.refined_n_front(run["mesh"]["n_front"]))[0], grid.orders)
     fine = Setting(seed_case(b, k2a, n_fine)[0])
     own = fine.closed_orders(grid.orders)
-    hset = HarmonicSet(comm, fine.operator, fine.n, grid.orders, fine.case["contact"]["step"] * grid.rate, own)
+    shifts = fine.case["contact"]["step"] * grid.rate
+    hset = HarmonicSet(comm, fine.operator, fine.n, grid.orders, shifts, own)
     top = min(own) if own else int(grid.orders[-1]) + 2
     levels = list(range(k_c, top + 1, 2))
     out, starts = {}, None
     for L in levels:
         closed = [int(k) for k in grid.orders if k >= L]
-        view = hset.closing(closed, fine.operator, fine.case["contact"]["step"] * grid.rate) if L < top else hset
+        view = hset.closing(closed, fine.operator, shifts) if L < top else hset
         states = friction.solve_many(view, grid, fine.n, strengths, fine.case["contact"], comm, lambda m: None, starts)
         if comm.rank == 0:
-            out[L] = [np.asarray(fine.peak_at_front(grid, fine.sif(s["du_hat"], grid.orders, closed=closed))).tolist()
-                      for s in states]
+            out[L] = [peak(fine, grid, s, closed).tolist() for s in states]
             starts = [s["z"] for s in states]
             print(f"a/b={1 / b:g} k2a={k2a:g} n_front={n_fine} ({fine.n} points) closed from {L}: "
                   + "; ".join(f"g={g:g} {r[0]:.5f}/{r[1]:.5f} ({s['iterations']} it)"

@@ -37,8 +37,9 @@ def task_summary(spec, folder, params):
             for friction in spec[FRICTION_KEY]:
                 a = f[f"{label(friction)}/sif"].attrs
                 it = f"{label(friction)}/convergence"
-                iters = f" ({int(f[it].attrs['iterations'])} it)" if it in f else ""
-                why = f" ({f[it].attrs['stopped']})" if it in f and "stopped" in f[it].attrs else ""
+                conv = f[it].attrs if it in f else {}
+                iters = f" ({int(conv['iterations'])} it)" if it in f else ""
+                why = f" ({conv['stopped']})" if "stopped" in conv else ""
                 failed = "" if bool(a.get("converged", True)) else f" NOT CONVERGED{why}"
                 parts.append(f"{label(friction)} {a['KII_max_over_static_beta0']:.4f}/"
                              f"{a['KIII_max_over_static_beta90']:.4f}{iters}{failed}")
