@@ -61,7 +61,7 @@ NAMES = ("KII_max_over_static_beta0", "KIII_max_over_static_beta90")
 
 def peak(st, grid, state, closed=None):
     """(R at β = 0, R at 90°) of one loop's state (rank 0); closed: its orders on the closure (default: the mesh's)."""
-    return np.array(st.peak_at_front(grid, st.sif(state["du_hat"], grid.orders, closed=closed)))
+    return np.array(st.peak_at_front(grid, st.sif(state["du_hat"], grid.orders, closed=closed, fine=state.get("du_fine"))))
 
 
 def recorded(sif_attrs):
@@ -108,7 +108,7 @@ def estimate(st, grid, hset, strengths, results, comm, log=None):
     double = config.doubled_harmonics(st.case)["contact"]["harmonics"]
     grid_d = friction.TimeGrid(odd_orders(double))
     hset_d = HarmonicSet(comm, st.operator, st.n, grid_d.orders, c["step"] * grid_d.rate, st.closed_orders(grid_d.orders),
-                         reuse=hset)
+                         reuse=hset, lift=st.lifts(grid_d.orders))
     assembled = len(hset.resolved)
     hset.destroy()
     st.release_static()

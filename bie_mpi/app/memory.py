@@ -71,12 +71,28 @@ def available_bytes(meminfo="/proc/meminfo"):
 
 
 def resolved_harmonics(case, mesh):
-    """How many odd harmonics get an assembled, factorised system (as solvers.harmonics.HarmonicSet decides)."""
+    """How many odd harmonics get an assembled, factorised system on the mesh (as solvers.harmonics.HarmonicSet
+    decides; the lifted ones, lifted_unknowns, not counted)."""
     c = case["contact"]
     if c is None:
         return 1
     orders = odd_orders(c["harmonics"])
     return len(orders) - len(closed_orders(mesh, case["load"]["k2a"], orders, c["min_ppw"], c["closure_from"], EDGE_KS))
+
+
+def lifted_unknowns(case, mesh):
+    """(lifted harmonics, unknowns of each on its finer mesh) of contact.lift (app.lift, app.setting.Setting.lifts)."""
+    c = case["contact"]
+    if c is None or not c.get("lift"):
+        return 0, 0
+    from ..bem import mesh as meshmod
+    from . import lift
+    closed = closed_orders(mesh, case["load"]["k2a"], odd_orders(c["harmonics"]), c["min_ppw"], c["closure_from"], EDGE_KS)
+    lifted = sorted(closed)[:c["lift"]]
+    if not lifted:
+        return 0, 0
+    fine = lift.fine_case(case, lifted)
+    return len(lifted), 2 * meshmod.build(fine).n * points_per_element(case["mesh"]["element"])
 
 
 def estimate(case, mesh, ranks, complex_build=True, free_system=False):
@@ -131,6 +147,11 @@ def _estimate(case, mesh, ranks, complex_build, free_system):
     if contact:
         c_ = case["contact"]
         loop = CONTACT_BASE + (LOOP_ARRAYS + 2 * c_["anderson"]) * 8.0 * 4 * c_["harmonics"] * unknowns
+    n_lift, n_fine = lifted_unknowns(case, mesh)
+    # each lifted system on the worst group (a bound): its rows, its factor and F's static rows while assembled,
+    # and the transfers P, R and P R (8 B each, n_F × n_C, n_C × n_F, n_F × n_F per component)
+    worst += n_lift * 16.0 * n_fine ** 2 / worst_p * (1.0 + c + STATIC_SHARE) if n_lift else 0.0
+    worst += 8.0 * (n_fine * unknowns / 2 + (n_fine / 2) ** 2) if n_lift else 0.0
     return {"per_rank": base + loop + worst, "matrices": worst, "unknowns": unknowns, "harmonics": k_res,
             "harmonics_per_group": worst_kg, "ranks_per_group": worst_p, "groups": groups}
 

@@ -5,6 +5,7 @@ Internally lengths are in a, tractions in τ, Δu in τa/μ; results.groups scal
 import numpy as np
 
 from .. import config
+from . import lift
 from ..config.schema import EDGE_KS
 from ..bem import mesh as meshmod
 from ..bem.material import Material
@@ -45,11 +46,14 @@ class Setting:
         self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
         self.kept_static = static_cache is not None
         self.static_cache = static_cache if self.kept_static else ({} if case["contact"] is not None else None)
+        self.fine, self._lifts = None, {}     # contact.lift: the finer mesh's Setting and its Lifts by orders
 
     def release_static(self):
         """Free the shared static rows once every harmonic is assembled (unless the caller keeps them)."""
         if self.static_cache and not self.kept_static:
             self.static_cache.clear()
+        if self.fine is not None:
+            self.fine.release_static()
 
     def contact_set(self, comm, free=False, log=None):
         """(TimeGrid, HarmonicSet) of the contact case: its odd harmonics assembled and factorised once
@@ -57,9 +61,26 @@ class Setting:
         c = self.case["contact"]
         grid = friction.TimeGrid(odd_orders(c["harmonics"]))
         hset = HarmonicSet(comm, self.operator, self.n, grid.orders, c["step"] * grid.rate, self.closed_orders(grid.orders),
-                           log=log, free=free)
+                           log=log, free=free, lift=self.lifts(grid.orders))
         self.release_static()
         return grid, hset
+
+    def lifted_orders(self, orders):
+        """The lowest contact.lift orders the mesh would put on the closure (app.lift); [] without."""
+        c = self.case["contact"]
+        if not c or not c["lift"]:
+            return []
+        return sorted(closed_orders(self.mesh, self.k2a, orders, c["min_ppw"], c["closure_from"], EDGE_KS))[:c["lift"]]
+
+    def lifts(self, orders):
+        """{k: solvers.lifted.Lift} of the lifted orders on the finer mesh (self.fine, built once and kept: its
+        stations read their SIFs); its static rows are freed once the harmonics are assembled (release_static)."""
+        lifted = tuple(self.lifted_orders(orders))
+        if lifted and lifted not in self._lifts:
+            if self.fine is None or self.fine.case["mesh"]["n_front"] != lift.fine_case(self.case, lifted)["mesh"]["n_front"]:
+                self.fine = Setting(lift.fine_case(self.case, lifted))
+            self._lifts[lifted] = lift.lifts(self, self.fine, lifted)
+        return self._lifts.get(lifted, {})
 
     def operator(self, k=1):
         """The operator at frequency k·ω; with contact the harmonics share their static part."""
@@ -73,21 +94,31 @@ class Setting:
                         near_factor=self.sv["near_factor"], static_cache=self.static_cache)
 
     def closed_orders(self, orders):
-        """The orders of `orders` on the closure (solvers.closure.closed_orders with the contact keys)."""
+        """The orders of `orders` on the closure (solvers.closure.closed_orders with the contact keys), the lifted
+        ones (lifted_orders) not among them."""
         c = self.case["contact"]
-        return closed_orders(self.mesh, self.k2a, orders, c["min_ppw"], c["closure_from"], EDGE_KS)
+        lifted = self.lifted_orders(orders)
+        return [k for k in closed_orders(self.mesh, self.k2a, orders, c["min_ppw"], c["closure_from"], EDGE_KS)
+                if k not in lifted]
 
-    def sif(self, du, orders=None, closed=None):
+    def sif(self, du, orders=None, closed=None, fine=None):
         """Complex (K_II, K_III) at the sorted stations from Δu (..., N, 2). With orders (du (K, N, 2), harmonic
         orders[j] in row j) the harmonics on the edge closure (closed; default closed_orders) take the
-        half-plane SIF of their far-field slip (results.sif.FrontValues.edge_sif) on the √-weighted families."""
+        half-plane SIF of their far-field slip (results.sif.FrontValues.edge_sif) on the √-weighted families;
+        fine: {order: Δu_F} of lifted harmonics (a loop's du_fine), read on the finer mesh's stations."""
         k_ii, k_iii = self.stations.sif(du, self.mat.nu, self.sv["sif_method"])
         if orders is not None and isinstance(self.stations, FrontValues):
             closed = self.closed_orders(orders) if closed is None else closed
             for j, k in enumerate(orders):
                 if k in closed:
                     k_ii[j], k_iii[j] = self.stations.edge_sif(du[j], k * self.k2a)
-        return k_ii[..., self.order], k_iii[..., self.order]
+        k_ii, k_iii = k_ii[..., self.order], k_iii[..., self.order]
+        if fine:
+            at = list(orders)
+            for k, du_f in fine.items():
+                k_ii[at.index(k)], k_iii[at.index(k)] = (lift.at_stations(self.fine.beta, v, self.beta)
+                                                         for v in self.fine.sif(du_f.reshape(-1, 2)))
+        return k_ii, k_iii
 
     def at_front(self, r_ii, r_iii):
         """(r_ii at β = 0, r_iii at β = 90°) from values at the sorted stations (results.sif.at_front)."""

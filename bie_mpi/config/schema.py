@@ -154,6 +154,12 @@ HARMONICS_AUTO = (16, 0.8, 64)
 # n_front auto assembles every harmonic of at most this many (the mesh does not grow with K beyond it).
 MESH_HARMONICS = 16
 
+# contact.lift: the lowest orders the mesh puts on the edge closure are assembled instead on a finer mesh of the
+# same family (app.lift, solvers.lifted) with >= LIFT_PPW elements per wavelength at the highest of them. Measured
+# on the penny at k2a 5.6 lifting k = 5 (k·k2a 28) from the split n_front 64 (benchmarks/lifted_order.py): on
+# n_front 72 (2.14 per wavelength) R moved by +6 % and the harmonic's slip was 170 × the closure's (spurious modes);
+# on 96 (2.92) R within 0.07 % of 128's but 4 × the loop's iterations; on 128 (3.88) the run's iterations.
+LIFT_PPW = 3.85
 # The contact section when the faces are pressed together and interact by Coulomb friction.
 CONTACT = {
     "friction": (REQUIRED, float, lambda v: 0 <= v <= 100, "the friction coefficient k_tau in [0, 100]"),
@@ -170,6 +176,9 @@ CONTACT = {
     "closure_from": (AUTO, int, lambda v: 0 <= v <= 127,
                      "auto or the harmonic order from which a harmonic with k*k2a >= EDGE_KS takes the closure "
                      "although the mesh resolves it (0: never), 0..127"),
+    "lift": (0, int, lambda v: 0 <= v <= 8,
+             "how many of the lowest orders on the edge closure are assembled on a finer mesh instead "
+             "(app.lift; the √-weighted families), 0..8"),
     "anderson": (5, int, lambda v: 0 <= v <= 50, "Anderson mixing memory (0 = plain iteration), 0..50"),
     "report_every": (50, int, lambda v: v >= 1, "print the residual every n-th iteration (and the last), >= 1"),
     "error_estimate": ("none", str, lambda v: v in ("none", "refine"),

@@ -6,8 +6,8 @@ import functools
 import math
 
 from ..bem import mesh as meshmod
-from .schema import (AUTO, CONTACT, CONTACT_BAND, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, MESH_HARMONICS, REQUIRED,
-                     RETIRED, SCHEMA, STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
+from .schema import (AUTO, CONTACT, CONTACT_BAND, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, LIFT_PPW, MAX_N_FRONT,
+                     MESH_HARMONICS, REQUIRED, RETIRED, SCHEMA, STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
 
 
 def wavelength_n_front(case, top=None):
@@ -119,6 +119,22 @@ ESTIMATE_VERSION = 3
 def refined_n_front(n_front, factor=REFINE_FACTOR):
     """n_front × factor, rounded up to the multiple of 4 a quarter mesh needs (config.schema)."""
     return 4 * int(math.ceil(n_front * factor / 4 - 1e-9))
+
+
+def lift_n_front(case, k):
+    """n_front of the finer mesh of contact.lift (app.lift): the smallest multiple of 4 above the case's with
+    >= LIFT_PPW elements per shear wavelength at order k (the case's band keys; CaseError beyond MAX_N_FRONT)."""
+    mesh, k2a = case["mesh"], case["load"]["k2a"]
+    keys = (case["crack"]["b"] / case["crack"]["a"], mesh["band_rings"], mesh["front_ratio"], mesh["front_grading"],
+            mesh["interior_ratio"])
+    h = _quarter_h(keys[0], mesh["n_front"], *keys[1:])
+    n = max(mesh["n_front"] + 4, 4 * int(math.ceil(mesh["n_front"] * LIFT_PPW / _ppw(h, k * k2a) / 4)))
+    while n <= MAX_N_FRONT and _ppw(_quarter_h(keys[0], n, *keys[1:]), k * k2a) < LIFT_PPW:
+        n += 4
+    if n > MAX_N_FRONT:
+        raise CaseError(f"contact.lift = {case['contact']['lift']}: harmonic k = {k} at k2a {k2a:g} needs "
+                        f"n_front > {MAX_N_FRONT} for {LIFT_PPW:g} elements per wavelength; lift fewer orders")
+    return n
 
 
 def refined_closure_from(closure_from, times=1):
@@ -253,4 +269,7 @@ def validate(raw, as_contact=False):
         raise CaseError(f"mesh.band_rings = {rings}: must be >= 2 for mesh.element = constant (the SIF fit reads 2 rows)")
     if rows > rings:
         raise CaseError(f"solver.sif_rows = {rows}: must be <= mesh.band_rings = {rings} (the SIF reads band rows)")
+    if element == "constant" and case["contact"] is not None and case["contact"]["lift"]:
+        raise CaseError(f"contact.lift = {case['contact']['lift']}: only for mesh.element = sqrt_quadratic or "
+                        "sqrt_constant (piecewise constants' closure has no edge to lift); use 0")
     return case

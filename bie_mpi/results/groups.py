@@ -55,7 +55,7 @@ def contact_groups(st, grid, state, g):
     """Result groups of one converged (or stopped) projection loop at friction strength g (rank 0)."""
     c = st.case["contact"]
     du_hat = state["du_hat"]
-    k_hat = st.sif(du_hat, grid.orders)                        # each (K, M), complex
+    k_hat = st.sif(du_hat, grid.orders, fine=state.get("du_fine"))     # each (K, M), complex
     k_t = [grid.to_samples(kh) for kh in k_hat]               # (Nt, M)
     k_max = [grid.peak(kt) for kt in k_t]
     energy = friction.energy_balance(grid, st.areas, state, g)
@@ -65,7 +65,8 @@ def contact_groups(st, grid, state, g):
     return {
         "mesh": mesh_group(st),
         "solution": ({"du_hat": du_hat * st.du_scale, "orders": grid.orders},
-                     {"omega": omega, "k2a": st.k2a, "g_over_tau": g}),
+                     {"omega": omega, "k2a": st.k2a, "g_over_tau": g, "lifted_orders": np.array(sorted(state.get("du_fine", {})), dtype=int),
+                      "lift_n_front": st.fine.case["mesh"]["n_front"] if state.get("du_fine") else 0}),
         "time": ({"t": t_s, "theta": grid.theta, "slip": slip * st.du_scale, "traction": state["q"] * st.tau,
                   "slip_over_static_centre": slip / static_centre_slip(st.b / st.a, st.mat.nu)},
                  {"unit_t": "s" if omega > 0 else "rad (k2a = 0: quasi-static, time is the load phase)"}),

@@ -147,7 +147,8 @@ def project_disk(z, g):
 def solve(hset, grid, n_el, g, opts, comm, log):
     """Douglas–Rachford/Anderson loop; rank 0 computes, all ranks take part in `hset.apply`.
 
-    Returns on rank 0 a dict: du_hat (K, N, 2), q (Nt, N, 2), y (Nt, N, 2), history, converged, iterations.
+    Returns on rank 0 a dict: du_hat (K, N, 2), q (Nt, N, 2), y (Nt, N, 2), history, converged, iterations; with
+    lifted harmonics (solvers.lifted) also du_fine {order: Δu_F} of the last iterate on their finer meshes.
     A non-finite residual (a diverging iteration) stops the loop at the last finite state, not converged;
     `iterations` counts the finite iterates (0 when the first diverged: the full-stick start, history [inf]).
     `stopped` says why it ended: "converged", "non-finite", "diverged" or "stalled" (DIVERGED, STALLED), "max_iter".
@@ -164,13 +165,15 @@ class _Loop:
         self.z = -grid.loop_samples(p_hat) if start is None else np.array(start)
         self.acc = Anderson(opts["anderson"])
         self.history, self.best, self.best_it, self.converged, self.stopped = [], np.inf, 0, False, "max_iter"
-        # (Δû, q, y) of the last finite iterate; before any: no slip, full stick
+        # (Δû, q, y) of the last finite iterate and its right-hand sides; before any: no slip, full stick
         self.last = (np.zeros_like(p_hat), self.z, self.z.copy())
+        self.last_rhs = np.zeros((len(p_hat), p_hat[0].size), dtype=complex)
 
     def rhs(self):
         """q = P_D(z) and the right-hand sides (K, 2N) of y = J_γA(2q − z)."""
         self.q = project_disk(self.z, self.g)
-        return (self.grid.loop_harmonics(2 * self.q - self.z) + self.p_hat).reshape(len(self.p_hat), -1)
+        self.b = (self.grid.loop_harmonics(2 * self.q - self.z) + self.p_hat).reshape(len(self.p_hat), -1)
+        return self.b
 
     def update(self, it, du_hat, h_du, opts, log):
         """One step from the solves' (Δû, H Δû) (K, 2N); True when this loop stops (converged or diverged)."""
@@ -186,7 +189,7 @@ class _Loop:
         self.history.append(res)
         if it % opts["report_every"] == 0 or res < opts["tol"] or it == opts["max_iter"]:
             log(f"friction iteration {it:5d}: constraint residual max|y − q|/g = {res:.3e}")
-        self.last = (du_hat.reshape(K, n_el, 2), self.q, y)
+        self.last, self.last_rhs = (du_hat.reshape(K, n_el, 2), self.q, y), self.b
         self.converged = res < opts["tol"]
         gave_up = not self.converged and self._gave_up(it, res, log)
         if self.converged:
@@ -240,7 +243,12 @@ def solve_many(hset, grid, n_el, gs, opts, comm, log, starts=None):
             stop = not active
         if comm.bcast(stop, root=0):
             break
-    return [lp.result() for lp in loops] if comm.rank == 0 else [None] * len(gs)
+    results = [lp.result() for lp in loops] if comm.rank == 0 else [None] * len(gs)
+    if getattr(hset, "lift", None):      # lifted harmonics: their last iterates on the finer mesh (collective)
+        fine = hset.fine_solutions(np.stack([lp.last_rhs for lp in loops], axis=1) if comm.rank == 0 else None)
+        for i, r in enumerate(results if comm.rank == 0 else []):
+            r["du_fine"] = {k: v[i] for k, v in fine.items()}
+    return results
 
 
 def energy_balance(grid, areas, state, g):

@@ -20,6 +20,7 @@ from ..runtime.logs import LOGGER
 from ..runtime.petsc_log import event
 from .conditioning import conditioning_message
 from .dense import DenseSystem, SolveError
+from .lifted import LiftedSystem
 
 
 def factor_checked(system, order, comm):
@@ -101,13 +102,15 @@ class HarmonicSet:
     operator (ImpedanceSystem: i k·k2a/2, with the half-plane edge response for the √-weighted families), on rank 0.
     """
 
-    def __init__(self, comm, operator_for, n_el, orders, shifts, closed, log=None, free=False, reuse=None):
+    def __init__(self, comm, operator_for, n_el, orders, shifts, closed, log=None, free=False, reuse=None, lift=None):
         """operator_for(k) → Operator at frequency k·ω (physics side; built lazily per owned harmonic);
         shifts[j] = γ λ_k added to the diagonal of harmonic j; closed: the orders on the closure; free: also factorise H_1 itself
         (the no-contact problem) from the same assembled block; reuse: another HarmonicSet of the same
-        operators whose assembled rows serve the orders both hold (factorised anew with these shifts)."""
+        operators whose assembled rows serve the orders both hold (factorised anew with these shifts);
+        lift: {order: solvers.lifted.Lift} the orders assembled on a finer mesh (LiftedSystem), not on closed."""
         self.comm, self.orders, self.n_el, self.viewed = comm, [int(k) for k in orders], n_el, False
-        ops = {j: operator_for(k) for j, k in enumerate(self.orders)}
+        self.lift = dict(lift or {})
+        ops = {j: self.lift[k].operator if k in self.lift else operator_for(k) for j, k in enumerate(self.orders)}
         closed = set(closed)
         self.resolved = [j for j in ops if self.orders[j] not in closed]
         self.closure = {j: ImpedanceSystem(ops[j].impedance(), complex(shifts[j])) for j in ops if j not in self.resolved}
@@ -125,15 +128,14 @@ class HarmonicSet:
         self.per_harmonic = {}  # order → {"assembly", "lu", "unknowns"} on this group (benchmarks/machine.py, benchmarks/savings.py)
         self.condition = {}
         last = None  # (k2a, system): only k2a = 0 repeats an operator, and its harmonics share the rows
-        assembled = {} if reuse is None else {reuse.orders[j]: s for j, s in reuse.systems.items()}
+        assembled = {} if reuse is None else {reuse.orders[j]: s for j, s in reuse.systems.items() if isinstance(s, DenseSystem)}
         for j in self.mine:
             op = ops[j]
             t0 = time.perf_counter()
             with event("BIE_Assembly"):
-                rows_from = assembled.get(self.orders[j], last[1] if last and last[0] == op.k2a else None)
-                sys_ = DenseSystem(self.group, n_el, 2, op.block, real_problem=(op.k2a == 0),
-                                   shift=complex(shifts[j]), rows_from=rows_from)
-            last = (op.k2a, sys_)
+                sys_ = self._system(j, op, complex(shifts[j]), assembled.get(self.orders[j],
+                                    last[1] if last and last[0] == op.k2a else None))
+            last = (op.k2a, sys_) if isinstance(sys_, DenseSystem) else None
             t1 = time.perf_counter()
             with event("BIE_Factor"):
                 self.condition[self.orders[j]] = factor_checked(sys_, self.orders[j], self.group)
@@ -156,6 +158,22 @@ class HarmonicSet:
             log(f"harmonics k = {', '.join(str(self.orders[j]) for j in self.closure)}: "
                 f"{'edge closure (plane-wave impedance and the half-plane response at the front)' if edge else 'impedance closure'}")
         comm.Barrier()
+
+    def _system(self, j, op, shift, rows_from):
+        """Harmonic j's system on this group: lifted (its finer mesh's rows and transfers) or DenseSystem."""
+        lf = self.lift.get(self.orders[j])
+        if lf is not None:
+            return LiftedSystem(self.group, lf.n, op.block, shift, lf.to_fine, lf.to_run)
+        return DenseSystem(self.group, self.n_el, 2, op.block, real_problem=(op.k2a == 0), shift=shift,
+                           rows_from=rows_from)
+
+    def fine_solutions(self, rhs):
+        """{order: Δu_F (..., 2 n_F)} of the lifted harmonics on their finer meshes (rank 0; {} elsewhere) for the
+        right-hand sides rhs (K, ..., 2N) on rank 0: the SIFs of a lifted harmonic are read there (collective)."""
+        rows = self.comm.bcast(rhs[self.resolved] if self.comm.rank == 0 else None, root=0)
+        part = {self.orders[j]: s.fine(rows[self._row[j]]) for j, s in self.systems.items() if isinstance(s, LiftedSystem)}
+        parts = self.comm.gather(part if self.group.rank == 0 else {}, root=0)
+        return {k: v for p in parts for k, v in p.items()} if self.comm.rank == 0 else {}
 
     def apply(self, rhs):
         """For B (K, 2N) given on rank 0: (Y, H Y) with Y_k = S_k⁻¹ B_k, both (K, 2N), on rank 0.
