@@ -32,13 +32,15 @@ def first_difference(want, got, prefix=""):
 
 def recorded_case(text):
     """The resolved case a task file records; one recorded before mesh.element existed was computed with
-    piecewise constants, which is what an absent key still means (config.schema.ELEMENTS), and one
-    recorded before contact.error_estimate existed estimated no error (its default, none)."""
+    piecewise constants, which is what an absent key still means (config.schema.ELEMENTS), one recorded
+    before contact.error_estimate existed estimated no error (its default, none), and one recorded before
+    contact.lift existed lifted no harmonic (its default, 0)."""
     case = yaml.safe_load(text)
     if isinstance(case, dict) and isinstance(case.get("mesh"), dict):
         case["mesh"].setdefault("element", "constant")
     if isinstance(case, dict) and isinstance(case.get("contact"), dict):
         case["contact"].setdefault("error_estimate", "none")
+        case["contact"].setdefault("lift", 0)
     return case
 
 

@@ -1,5 +1,5 @@
-"""bie_mpi.app.sweep.status: task files recorded before mesh.element (contact.error_estimate) existed read as
-piecewise constants (no error estimate), what the absent keys mean."""
+"""bie_mpi.app.sweep.status: task files recorded before mesh.element (contact.error_estimate, contact.lift)
+existed read as piecewise constants (no error estimate, nothing lifted), what the absent keys mean."""
 import os
 
 import yaml
@@ -23,6 +23,14 @@ def test_record_without_error_estimate_estimated_none():
     assert first_difference(now, recorded_case(yaml.safe_dump(old))) is None
     refine = build_case(1.0, 1.0, 0.3, mesh={"element": "constant", "n_front": 176}, contact={"error_estimate": "refine"})
     assert "contact.error_estimate" in first_difference(refine, recorded_case(yaml.safe_dump(old)))
+
+
+def test_record_without_lift_lifted_nothing():
+    now = build_case(1.0, 1.0, 0.3, mesh={"element": "sqrt_quadratic"})
+    old = {**now, "contact": {k: v for k, v in now["contact"].items() if k != "lift"}}
+    assert first_difference(now, recorded_case(yaml.safe_dump(old))) is None
+    lifted = build_case(1.0, 1.0, 0.3, mesh={"element": "sqrt_quadratic"}, contact={"lift": 1})
+    assert "contact.lift: recorded 0" in first_difference(lifted, recorded_case(yaml.safe_dump(old)))
 
 
 def test_bars_of_an_earlier_estimate_are_stale(tmp_path):
