@@ -60,7 +60,7 @@ def _measure(spec_path, task_id, ranks):
 def fit(rows):
     """Non-negative least-squares rates of the cost terms from the measured CPU/R times."""
     from scipy.optimize import nnls
-    keys = list(RATES)
+    keys = [k for k in RATES if k != "lu"]      # the LU of lifted harmonics only: its rate is measured, not fitted
     a = np.array([[r["terms"][k] for k in keys] for r in rows])
     b = np.array([r["cpu_per_rank_s"] for r in rows])
     scale = np.maximum(a.max(axis=0), 1e-300)

@@ -7,15 +7,8 @@ to C's, where the other harmonics' are: the peak over the period at each station
 """
 from scipy.interpolate import CubicSpline
 
-from .. import config
 from ..bem import transfer
 from ..solvers.lifted import Lift
-
-
-def fine_case(case, orders):
-    """The case of the finer mesh for the lifted orders: n_front by config.lift_n_front at the highest, no lift."""
-    n = config.lift_n_front(case, max(orders))
-    return {**case, "mesh": {**case["mesh"], "n_front": n}, "contact": {**case["contact"], "lift": 0}}
 
 
 def lifts(st, fine, orders):

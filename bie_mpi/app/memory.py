@@ -86,12 +86,11 @@ def lifted_unknowns(case, mesh):
     if c is None or not c.get("lift"):
         return 0, 0
     from ..bem import mesh as meshmod
-    from . import lift
     closed = closed_orders(mesh, case["load"]["k2a"], odd_orders(c["harmonics"]), c["min_ppw"], c["closure_from"], EDGE_KS)
     lifted = sorted(closed)[:c["lift"]]
     if not lifted:
         return 0, 0
-    fine = lift.fine_case(case, lifted)
+    fine = config.lift_case(case, max(lifted))
     return len(lifted), 2 * meshmod.build(fine).n * points_per_element(case["mesh"]["element"])
 
 

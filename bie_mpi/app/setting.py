@@ -77,8 +77,9 @@ class Setting:
         stations read their SIFs); its static rows are freed once the harmonics are assembled (release_static)."""
         lifted = tuple(self.lifted_orders(orders))
         if lifted and lifted not in self._lifts:
-            if self.fine is None or self.fine.case["mesh"]["n_front"] != lift.fine_case(self.case, lifted)["mesh"]["n_front"]:
-                self.fine = Setting(lift.fine_case(self.case, lifted))
+            fine = config.lift_case(self.case, max(lifted))
+            if self.fine is None or self.fine.case["mesh"]["n_front"] != fine["mesh"]["n_front"]:
+                self.fine = Setting(fine)
             self._lifts[lifted] = lift.lifts(self, self.fine, lifted)
         return self._lifts.get(lifted, {})
 

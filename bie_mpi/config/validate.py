@@ -137,6 +137,11 @@ def lift_n_front(case, k):
     return n
 
 
+def lift_case(case, k):
+    """The case of contact.lift's finer mesh for lifted orders up to k: n_front by lift_n_front, nothing lifted."""
+    return {**case, "mesh": {**case["mesh"], "n_front": lift_n_front(case, k)}, "contact": {**case["contact"], "lift": 0}}
+
+
 def refined_closure_from(closure_from, times=1):
     """contact.closure_from refined: each time the order from which the edge closure serves by order is about
     doubled (2k − 1: 13 → 25 → 49); 0 (never) stays 0."""

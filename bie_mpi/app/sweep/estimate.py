@@ -7,7 +7,9 @@ others take the impedance closure and cost nothing to set up), dealt to G = min(
           + loops · ITERATIONS · (ceil(K_r / G) · S · (2N)² · G / R + C · K · N)   projection loops
 with A the assembly rate (A_STATIC at k2a = 0, where every harmonic shares one static block),
 S the back-substitution + product rate per unknown², and C the per-element work of rank 0 per
-harmonic and iteration.
+harmonic and iteration. The fitted A holds the LU of these sizes; a lifted harmonic (contact.lift, 2 n_F unknowns
+on its finer mesh: app.memory.lifted_unknowns) adds its assembly A · n_F², its LU (8/3)(2 n_F)³ / LU_FLOPS and its
+back-substitutions S · (2 n_F)² per iteration, on its group's R/G ranks.
 """
 import math
 
@@ -31,6 +33,9 @@ S_SOLVE, C_ELEMENT = 2.03e-9, 0.0
 # Projection iterations per friction value (the fitted rates absorb the actual mean).
 ITERATIONS = 120
 RANKS = 2
+# The LU of a lifted harmonic [flop/s]: 0.37 s for 1236 complex unknowns on one core of the development machine
+# (13.6 GF/s, its peak; docs/performance.md, "The seed sweep"), 9.2 s for 4500 (benchmarks/lifted_order.py).
+LU_FLOPS = 13.0e9
 
 
 def cost_terms(case, frictions, ranks=RANKS, mesh=None):
@@ -47,14 +52,16 @@ def cost_terms(case, frictions, ranks=RANKS, mesh=None):
     assembled = (min(per_group, 1) if static else per_group) * n * n * share
     loops = sum(1 for f in frictions if f is not None) if case["contact"] is not None else 0
     harmonics = case["contact"]["harmonics"] if loops else 0
-    return {"start": 1.0, "assembly_dynamic": 0.0 if static else assembled, "assembly_static": assembled if static else 0.0,
-            "solve": loops * ITERATIONS * per_group * (2 * n) ** 2 * share,
-            "element": loops * ITERATIONS * harmonics * n}
+    n_lift, n_fine = memory.lifted_unknowns(case, mesh)
+    return {"start": 1.0, "assembly_dynamic": 0.0 if static else assembled + n_lift * (n_fine / 2) ** 2 * share,
+            "assembly_static": assembled if static else 0.0,
+            "solve": loops * ITERATIONS * (per_group * (2 * n) ** 2 + n_lift * n_fine ** 2) * share,
+            "element": loops * ITERATIONS * harmonics * n, "lu": n_lift * 8.0 / 3.0 * float(n_fine) ** 3 * share}
 
 
 # Rates of the terms [s per unit]; RATES[k] · cost_terms()[k] summed is the task's time.
 RATES = {"start": START, "assembly_dynamic": A_DYNAMIC, "assembly_static": A_STATIC, "solve": S_SOLVE,
-         "element": C_ELEMENT}
+         "element": C_ELEMENT, "lu": 1.0 / LU_FLOPS}
 
 
 def task_seconds_of(case, frictions, ranks=RANKS, mesh=None):
@@ -73,6 +80,7 @@ def task_seconds_of(case, frictions, ranks=RANKS, mesh=None):
         double = cost_terms(config.doubled_harmonics(case), contact, ranks, mesh)
         seconds += RATES["solve"] * double["solve"] + RATES["element"] * double["element"]
         seconds += sum(RATES[k] * max(0.0, double[k] - terms[k]) for k in ("assembly_dynamic", "assembly_static"))
+        seconds += RATES["lu"] * double["lu"]         # the lifted harmonics factorised anew with 2K's shifts
     return seconds
 
 

@@ -23,6 +23,23 @@ def test_refine_adds_the_refined_mesh_and_the_doubled_harmonics():
     assert extra > 0
 
 
+def test_lift_adds_the_finer_mesh_systems():
+    """contact.lift = 1 on the penny at k2a 5.6 (split n_front 64 closes k = 5; its finer mesh n_front 128): the
+    lifted harmonic's assembly, LU and back-substitutions on its 2 n_F unknowns."""
+    from bie_mpi.app.memory import lifted_unknowns
+    from bie_mpi.bem import mesh as meshmod
+    plain = build_case(1.0, 5.6, 0.3, mesh={"element": "sqrt_quadratic"})
+    lifted = build_case(1.0, 5.6, 0.3, mesh={"element": "sqrt_quadratic"}, contact={"lift": 1})
+    n_lift, n_fine = lifted_unknowns(lifted, meshmod.build(lifted))
+    assert n_lift == 1 and n_fine == 4500 and lifted_unknowns(plain, meshmod.build(plain)) == (0, 0)
+    a, b = est.cost_terms(plain, FRICTIONS), est.cost_terms(lifted, FRICTIONS)
+    share = 1.0                                      # k = 1, 3 assembled on the run's mesh: 2 groups of 1 rank
+    assert b["lu"] == pytest.approx(8 / 3 * n_fine ** 3 * share) and a["lu"] == 0
+    assert b["assembly_dynamic"] - a["assembly_dynamic"] == pytest.approx((n_fine / 2) ** 2 * share)
+    assert b["solve"] - a["solve"] == pytest.approx(2 * est.ITERATIONS * n_fine ** 2 * share)
+    assert est.task_seconds_of(lifted, FRICTIONS) > est.task_seconds_of(plain, FRICTIONS) + 15
+
+
 def test_no_contact_task_ignores_the_key():
     case = build_case(1.0, 1.0, 0.02, mesh={"element": "constant", "n_front": 64}, contact={"error_estimate": "refine"})
     plain = build_case(1.0, 1.0, 0.02, mesh={"element": "constant", "n_front": 64})
@@ -38,6 +55,8 @@ def test_the_runner_side_does_not_load_petsc():
     code = ("import sys; from bie_mpi.app.sweep import runner, estimate; from bie_mpi import config; "
             "c = config.build_case(1.0, 1.0, 0.3, mesh={'element': 'constant', 'n_front': 64}, "
             "contact={'error_estimate': 'refine'}); estimate.estimate(c, [None, 0.3]); "
+            "c = config.build_case(1.0, 5.6, 0.3, mesh={'element': 'sqrt_quadratic'}, contact={'lift': 1}); "
+            "estimate.estimate(c, [None, 0.3]); "
             "print(sorted(m for m in ('petsc4py', 'mpi4py', 'petsc4py.PETSc', 'mpi4py.MPI') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
