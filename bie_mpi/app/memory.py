@@ -54,6 +54,10 @@ BASE_WEIGHTED = 0.22e9
 # (measured: docs/performance.md, "Memory model"), plus LOOP_ARRAYS sample arrays (Nt, N, 2) of the
 # loop's state: z, q, y, f, their temporaries and Anderson's 2m history.
 CONTACT_BASE = 0.03e9
+# A lifted harmonic (contact.lift) beyond its factor's c units [units of its 2 n_F unknowns]: rows 1, F's static
+# rows ½, assembly temporaries 1, the condition estimate's |H| ½ (measured peak 0.768 GB on one rank, penny k2a 3,
+# n_front 40, k = 7 lifted to 96 of 2676 unknowns, against 0.769 GB by these 3 units), with ½ of margin.
+LIFT_EXTRA = 3.5
 LOOP_ARRAYS = 8
 GB = 1e9
 
@@ -147,12 +151,14 @@ def _estimate(case, mesh, ranks, complex_build, free_system):
         c_ = case["contact"]
         loop = CONTACT_BASE + (LOOP_ARRAYS + 2 * c_["anderson"]) * 8.0 * 4 * c_["harmonics"] * unknowns
     n_lift, n_fine = lifted_unknowns(case, mesh)
-    # each lifted system on the worst group (a bound): its rows, its factor and F's static rows while assembled,
-    # and the transfers P, R and P R (8 B each, n_F × n_C, n_C × n_F, n_F × n_F per component)
-    worst += n_lift * 16.0 * n_fine ** 2 / worst_p * (1.0 + c + STATIC_SHARE) if n_lift else 0.0
+    # each lifted system on the worst group (a bound) in units of its own size: its rows, its factor, F's static rows
+    # while assembled, the temporaries of assembly and of the condition estimate, LIFT_EXTRA in all with c; and the
+    # transfers P, R and P R (8 B each, n_F × n_C, n_C × n_F, n_F × n_F per component)
+    worst += n_lift * 16.0 * n_fine ** 2 / worst_p * (LIFT_EXTRA + c) if n_lift else 0.0
     worst += 8.0 * (n_fine * unknowns / 2 + (n_fine / 2) ** 2) if n_lift else 0.0
     return {"per_rank": base + loop + worst, "matrices": worst, "unknowns": unknowns, "harmonics": k_res,
-            "harmonics_per_group": worst_kg, "ranks_per_group": worst_p, "groups": groups}
+            "harmonics_per_group": worst_kg, "ranks_per_group": worst_p, "groups": groups, "lifted": n_lift,
+            "lifted_unknowns": n_fine}
 
 
 def check(case, mesh, ranks, ranks_on_node, allow, complex_build=True, available=None):
@@ -162,7 +168,8 @@ def check(case, mesh, ranks, ranks_on_node, allow, complex_build=True, available
     need = est["per_rank"] * ranks_on_node
     avail = available_bytes() if available is None else available
     what = (f"{est['unknowns']} complex unknowns per harmonic, {est['harmonics']} assembled harmonic(s), "
-            f"{est['harmonics_per_group']} per group of {est['ranks_per_group']} rank(s)")
+            f"{est['harmonics_per_group']} per group of {est['ranks_per_group']} rank(s)"
+            + (f", {est['lifted']} lifted of {est['lifted_unknowns']} complex unknowns" if est.get("lifted") else ""))
     info = (f"memory: about {est['per_rank'] / GB:.3g} GB per rank, {need / GB:.3g} GB for the "
             f"{ranks_on_node} rank(s) on this node ({what}); "
             + (f"{avail / GB:.3g} GB available" if avail else "available memory unknown"))

@@ -60,8 +60,12 @@ class Setting:
         with the shifts step·λ_k (the static rows they share are freed afterwards)."""
         c = self.case["contact"]
         grid = friction.TimeGrid(odd_orders(c["harmonics"]))
+        lifts = self.lifts(grid.orders)
+        if log and lifts and comm.rank == 0:
+            log(f"harmonics k = {', '.join(map(str, lifts))}: lifted to n_front {self.fine.case['mesh']['n_front']} "
+                f"({self.fine.n} points; contact.lift)")
         hset = HarmonicSet(comm, self.operator, self.n, grid.orders, c["step"] * grid.rate, self.closed_orders(grid.orders),
-                           log=log, free=free, lift=self.lifts(grid.orders))
+                           log=log, free=free, lift=lifts)
         self.release_static()
         return grid, hset
 

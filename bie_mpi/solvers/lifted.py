@@ -31,10 +31,14 @@ class LiftedSystem:
         self.shift = complex(shift)
         self.to_fine, self.to_run = np.asarray(to_fine), np.asarray(to_run)
         coupling = self.shift * (self.to_fine @ self.to_run)                  # s P R per component (n_F, n_F)
-        eye = np.eye(2)
 
         def rows(lo, hi):
-            return fill(lo, hi) + np.kron(coupling[lo:hi], eye)
+            """H_F's rows + (s P R ⊗ I₂)'s, added in place (unknown 2p + α)."""
+            out = fill(lo, hi)
+            out = out if out.flags.owndata else out.copy()          # never into the caller's array
+            out[0::2, 0::2] += coupling[lo:hi]
+            out[1::2, 1::2] += coupling[lo:hi]
+            return out
         self.system = DenseSystem(comm, n_fine, 2, rows, real_problem=False)
         self.n = self.system.n
 

@@ -19,7 +19,8 @@ from mpi_util import REPO_ROOT  # noqa: E402
 # The estimate is a sum of a few exactly representable unit multiples: its pieces are compared to
 # rounding of that sum (1e-12 relative), not to a measurement.
 MODEL_TOL = 1e-12
-KEYS = {"per_rank", "matrices", "unknowns", "harmonics", "harmonics_per_group", "ranks_per_group", "groups"}
+KEYS = {"per_rank", "matrices", "unknowns", "harmonics", "harmonics_per_group", "ranks_per_group", "groups", "lifted",
+        "lifted_unknowns"}
 # A contact case whose resolved harmonics vary with k2a on a 23-element quarter (n_front 32, 2 rings):
 # elements per wavelength of k = 1, 3, 5 at k2a = 0.5: 57, 19, 11.4 (min_ppw 10: three resolved).
 SMALL_MESH = {"n_front": 32, "band_rings": 2}
@@ -231,3 +232,19 @@ def test_memory_estimate_covers_a_seed_sweep_task():
         params = dict(tasks(spec)[task][1])
         mem = estimate(spec_case(spec, base, params, 0.02), spec[FRICTION_KEY])[0]
         assert measured <= mem <= 1.3 * measured, (task, mem)
+
+
+def test_lifted_harmonic_adds_its_systems_and_covers_the_measured_peak():
+    """contact.lift = 1 on the penny at k2a 3, n_front 40 (k = 7 closed; lifted to 96, 2676 unknowns): the estimate
+    adds (LIFT_EXTRA + c) units of the lifted system and the transfers, and covers the measured one-rank peak
+    (0.768 GB, `/usr/bin/time -v` of the CLI run, complex build) by at most 25 % more."""
+    mk = lambda lift: build_case(1.0, 3.0, 0.3, mesh={"element": "sqrt_quadratic", "n_front": 40},
+                                 contact={"harmonics": 4, "lift": lift})
+    plain, lifted = mk(0), mk(1)
+    mesh = meshmod.build(lifted)
+    a, b = memory.estimate(plain, mesh, 1), memory.estimate(lifted, mesh, 1)
+    n_f, n_c = b["lifted_unknowns"], b["unknowns"]
+    assert (b["lifted"], n_f, a["lifted"]) == (1, 2676, 0)
+    want = 16.0 * n_f ** 2 * (memory.LIFT_EXTRA + 1.0) + 8.0 * (n_f * n_c / 2 + (n_f / 2) ** 2)
+    assert b["per_rank"] - a["per_rank"] == pytest.approx(want, rel=MODEL_TOL)
+    assert 0.768e9 <= b["per_rank"] <= 1.25 * 0.768e9
