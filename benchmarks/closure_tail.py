@@ -12,13 +12,11 @@ assembles the orders k_c … k_r − 2 (k_r: the first order the refined mesh, n
 Σ δ over those; the tail Σ δ over k ≥ k_r (as far as the fine mesh assembles) is what it leaves out. Prints R(L), the
 step, the tail and |tail| / |step|. Resumable (points kept in the JSON are skipped).
 """
-import argparse
 
 import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
 import petsc4py
 
 petsc4py.init([])
-from mpi4py import MPI  # noqa: E402
 import numpy as np  # noqa: E402
 
 from bie_mpi import config  # noqa: E402
@@ -86,17 +84,10 @@ def summary(runs):
     return lines
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--points", default="1:4,1:5.6,0.5:4.5,0.5:5.5", help="b/a:k2a, comma-separated")
-    p.add_argument("--n-front", type=int, default=128, help="the fine mesh's n_front (the run's band keys)")
-    p.add_argument("--json", help="results file (resumed)")
-    args = p.parse_args()
-    comm = MPI.COMM_WORLD
-    runs = harness.resume_points(args.points, args.json, comm, lambda b, k2a, c: point(b, k2a, args.n_front, c))
-    if comm.rank == 0:
-        print("\n".join(summary(runs)))
+def fine_argument(parser):
+    parser.add_argument("--n-front", type=int, default=128, help="the fine mesh's n_front (the run's band keys)")
 
 
 if __name__ == "__main__":
-    main()
+    harness.points_main(__doc__.splitlines()[0], "1:4,1:5.6,0.5:4.5,0.5:5.5",
+                        lambda args, b, k2a, comm: point(b, k2a, args.n_front, comm), summary, fine_argument)

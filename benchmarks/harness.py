@@ -6,6 +6,7 @@ The scripts run as `python benchmarks/NAME.py`, so this folder is on sys.path; a
 load by file (benchmarks/conditioning.py) adds it itself. benchmarks/machine.py (run as
 `python -m bie_mpi.bench`) stands alone.
 """
+import argparse
 import contextlib
 import json
 import os
@@ -92,6 +93,23 @@ def resume_points(points, path, comm, compute):
                 if path:
                     save_runs(path, runs)
     return runs
+
+
+def points_main(description, points, compute, summary, add_arguments=None):
+    """The command line of a resumable points benchmark: --points (default `points`), its own arguments
+    (add_arguments(parser)), --json; compute(args, b, k2a, comm) per missing point (resume_points), then the lines
+    of summary(runs) printed on rank 0."""
+    from mpi4py import MPI
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--points", default=points, help="b/a:k2a, comma-separated")
+    if add_arguments:
+        add_arguments(p)
+    p.add_argument("--json", help="results file (resumed)")
+    args = p.parse_args()
+    comm = MPI.COMM_WORLD
+    runs = resume_points(args.points, args.json, comm, lambda b, k2a, c: compute(args, b, k2a, c))
+    if comm.rank == 0:
+        print("\n".join(summary(runs)))
 
 
 def _auto_or(typ):

@@ -10,21 +10,22 @@ in % of R, the lifted harmonics' assembly and LU seconds and the loops' iteratio
 against benchmarks/closure_tail.py's δ_k of the lifted orders (the closure's error of those orders as n_front 128
 sees it, all harmonics on it), which the lift removes. Resumable (points kept in the JSON are skipped).
 """
-import argparse
 import time
 
 import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
 import petsc4py
 
 petsc4py.init([])
-from mpi4py import MPI  # noqa: E402
-import numpy as np  # noqa: E402
 
 from bie_mpi.app.estimate import peak  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.solvers import friction  # noqa: E402
 import harness  # noqa: E402
 from mesh_rate import seed_case  # noqa: E402  (the seed sweep's case at 2K harmonics, tol 1e-6)
+
+
+def count_argument(parser):
+    parser.add_argument("--count", type=int, default=1, help="how many of the first closed orders to lift")
 
 
 def _loops(st, grid, hset, strengths, comm):
@@ -74,18 +75,6 @@ def summary(runs):
     return lines
 
 
-def main():
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--points", default="1:5.6,1:5,0.5:4.5,1:4", help="b/a:k2a, comma-separated")
-    p.add_argument("--count", type=int, default=1, help="how many of the first closed orders to lift")
-    p.add_argument("--json", help="results file (resumed)")
-    args = p.parse_args()
-    comm = MPI.COMM_WORLD
-    runs = harness.resume_points(args.points, args.json, comm,
-                                 lambda b, k2a, c: point(b, k2a, args.count, c))
-    if comm.rank == 0:
-        print("\n".join(summary(runs)))
-
-
 if __name__ == "__main__":
-    main()
+    harness.points_main(__doc__.splitlines()[0], "1:5.6,1:5,0.5:4.5,1:4",
+                        lambda args, b, k2a, comm: point(b, k2a, args.count, comm), summary, count_argument)
