@@ -52,9 +52,23 @@ def test_default_no_contact_against_reference(tmp_path, case, k2a):
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory):
+def friction_runs(tmp_path_factory):
+    """The friction case on SMALL, each (ranks, extra --set, build) run once in this module: the 2-rank
+    quarter run serves both the rank comparison and the quarter/full comparison (one mpirun, not two)."""
     tmp = tmp_path_factory.mktemp("default_family")
-    return tmp, _run(tmp, 1, "n1", FRICTION, SMALL)[0]
+    done = {}
+
+    def get(n, extra=(), scalar="complex"):
+        key = (n, tuple(extra), scalar)
+        if key not in done:
+            done[key] = _run(tmp, n, f"run{len(done)}", FRICTION, [*SMALL, *extra], scalar=scalar)
+        return done[key]
+    return get
+
+
+@pytest.fixture(scope="module")
+def reference(friction_runs):
+    return friction_runs(1)[0]
 
 
 def _agree(a, b):
@@ -64,23 +78,20 @@ def _agree(a, b):
 
 
 @pytest.mark.parametrize("n", [2, 3])
-def test_friction_ranks_agree(reference, n):
-    tmp, ref = reference
-    _agree(ref, _run(tmp, n, f"n{n}", FRICTION, SMALL)[0])
+def test_friction_ranks_agree(reference, friction_runs, n):
+    _agree(reference, friction_runs(n)[0])
 
 
-def test_friction_real_build_agrees(reference):
+def test_friction_real_build_agrees(reference, friction_runs):
     if not has_scalar("real"):
         pytest.skip("no real PETSc build on this machine")
-    tmp, ref = reference
-    _agree(ref, _run(tmp, 2, "real", FRICTION, SMALL, scalar="real")[0])
+    _agree(reference, friction_runs(2, scalar="real")[0])
 
 
-def test_friction_quarter_equals_full(reference):
+def test_friction_quarter_equals_full(friction_runs):
     """The full crack's SIFs at the quadrant's stations equal the quarter run's (the symmetry survives
     the projection): compare |K|/K_st at β = 0 and 90°."""
-    tmp, _ = reference
-    q = _run(tmp, 2, "q", FRICTION, SMALL)[1]
-    f = _run(tmp, 2, "f", FRICTION, [*SMALL, "--set", "solver.symmetry=full"])[1]
+    q = friction_runs(2)[1]
+    f = friction_runs(2, ["--set", "solver.symmetry=full"])[1]
     for key in ("KII_max_over_static_beta0", "KIII_max_over_static_beta90"):
         assert abs(q[key] - f[key]) <= QUARTER_FULL_TOL * abs(q[key])

@@ -3,6 +3,7 @@ duplicate keys, aliases, unbounded ranges, --jobs 0, friction without a pressure
 output, a task the shared factorisations cannot serve); the spec's contact pressure reaching the
 tasks (the same SIFs as the CLI on the task's recorded case); extra varied keys as curve levels; and
 SIGTERM to `sweep run` stopping every task it started."""
+import concurrent.futures
 import os
 import signal
 import subprocess
@@ -25,6 +26,12 @@ PENNY = str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml")
 # identical); 1e-10 relative, as asked.
 SIF_RTOL = 1e-10
 SIF_KEYS = ("KII_max_over_static_beta0", "KIII_max_over_static_beta90")
+# The pressure test's mesh: TINY_VARY on n_front 64 (penny: the 2-ring band fits; 44 % of the unknowns
+# of 96). q_n = 2 against the old default q_n = 1 at kτ = 0.3 moves |K|/K_st by measured −37 % / −40 %
+# (K_II / K_III; −39 % / −42 % on 96), far beyond the 5 % the test asks.
+PRESSURE_VARY = {**TINY_VARY, "mesh.n_front": [64]}
+# Two one-rank mpiruns at once must not both bind to core 0 (app.sweep.runner.worker_env does the same).
+UNBOUND = {"OMPI_MCA_hwloc_base_binding_policy": "none"}
 STOP_TIMEOUT = 30          # `sweep run` must be gone this long after SIGTERM (runner.STOP_GRACE is 5 s)
 ORPHAN_TIMEOUT = 15        # and every task process (mpirun and its ranks) by then
 
@@ -47,7 +54,7 @@ def test_contact_pressure_of_the_spec_reaches_the_tasks(tmp_path):
     """contact: {normal_pressure: 2.0} with kτ = 0.3: the task records q_n = 2 and its SIFs are the CLI's on
     the recorded case (rel 1e-10), and those of kτ = 0.6 at q_n = 1 (the same g = kτ q_n/τ), not of
     kτ = 0.3 at q_n = 1 (the old silent default)."""
-    spec = {"base": PENNY, "vary": {"load.k2a": [1.0], **TINY_VARY}, "friction": [None, 0.3],
+    spec = {"base": PENNY, "vary": {"load.k2a": [1.0], **PRESSURE_VARY}, "friction": [None, 0.3],
             "contact": {"normal_pressure": 2.0}, "output": "out"}
     ok(run_sweep("run", write_spec(tmp_path, spec), "--jobs", "1", "--ranks", "1", timeout=SWEEP_TIMEOUT))
     (task,) = task_files(tmp_path)
@@ -56,22 +63,29 @@ def test_contact_pressure_of_the_spec_reaches_the_tasks(tmp_path):
                for lab in ("no_contact", "k_tau=0.3")}
     recorded = yaml.safe_load(got["k_tau=0.3"][1])
     assert recorded["contact"]["normal_pressure"] == 2.0 and recorded["contact"]["friction"] == 0.3
+    assert recorded["mesh"]["n_front"] == PRESSURE_VARY["mesh.n_front"][0]
 
     def cli(label, case_text, *sets):
         path = tmp_path / f"{label}.yaml"
         path.write_text(case_text)
         out = tmp_path / f"{label}.h5"
-        res = run_mpi(1, [str(path), "--set", f"output.path={out}", *sets], timeout=SWEEP_TIMEOUT, cwd=tmp_path)
+        res = run_mpi(1, [str(path), "--set", f"output.path={out}", *sets], timeout=SWEEP_TIMEOUT, cwd=tmp_path,
+                      extra_env=UNBOUND)
         assert res.returncode == 0, res.stderr
         with h5py.File(out, "r") as f:
             return {k: f["sif"].attrs[k] for k in SIF_KEYS}
 
-    for lab, (sifs, case_text) in got.items():
-        want = cli(lab, case_text)
+    # the four one-rank CLI runs, two at a time (two cores, unbound)
+    runs = {lab: (lab, case_text) for lab, (_, case_text) in got.items()}
+    runs["same_g"] = ("same_g", got["k_tau=0.3"][1], "--set", "contact.friction=0.6", "--set", "contact.normal_pressure=1.0")
+    runs["old_default"] = ("old_default", got["k_tau=0.3"][1], "--set", "contact.normal_pressure=1.0")
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        futures = {name: pool.submit(cli, *argv) for name, argv in runs.items()}
+        want = {name: fut.result() for name, fut in futures.items()}
+    for lab, (sifs, _) in got.items():
         for k in SIF_KEYS:
-            assert sifs[k] == pytest.approx(want[k], rel=SIF_RTOL, abs=0), (lab, k)
-    same_g = cli("same_g", got["k_tau=0.3"][1], "--set", "contact.friction=0.6", "--set", "contact.normal_pressure=1.0")
-    old = cli("old_default", got["k_tau=0.3"][1], "--set", "contact.normal_pressure=1.0")
+            assert sifs[k] == pytest.approx(want[lab][k], rel=SIF_RTOL, abs=0), (lab, k)
+    same_g, old = want["same_g"], want["old_default"]
     for k in SIF_KEYS:
         assert got["k_tau=0.3"][0][k] == pytest.approx(same_g[k], rel=SIF_RTOL, abs=0), k
         assert abs(got["k_tau=0.3"][0][k] / old[k] - 1) > 0.05, (k, old[k])
@@ -80,7 +94,7 @@ def test_contact_pressure_of_the_spec_reaches_the_tasks(tmp_path):
 def test_extra_varied_key_is_a_curve_level(tmp_path):
     """solver.near_factor varied over two values (k2a = 1, no contact: ~2 s a task): two curves
     a_over_b=1/solver.near_factor=X/no_contact, each recording its case and how it differs from base_case."""
-    spec = {"base": PENNY, "vary": {"load.k2a": [1.0], "solver.near_factor": [3.0, 2.5], "mesh.n_front": [96],
+    spec = {"base": PENNY, "vary": {"load.k2a": [1.0], "solver.near_factor": [3.0, 2.5], "mesh.n_front": [64],
                                     "mesh.band_rings": [2], "solver.sif_rows": [2]},
             "friction": [None], "output": "out"}
     path = write_spec(tmp_path, spec)

@@ -55,10 +55,12 @@ def resumed(tmp_path_factory):
     run = [python_executable(), "-m", "bie_mpi.sweep", "run"]
     opts = ["--jobs", "1", "--ranks", "1"]
     t0 = time.perf_counter()
-    # The uninterrupted run goes alongside the interrupted one (one rank each, two cores).
-    whole = subprocess.Popen(run + [str(spec_u)] + opts, env=sweep_env(), cwd=REPO_ROOT, stdin=subprocess.DEVNULL,
+    # The uninterrupted run goes alongside the interrupted one (one rank each, two cores): unbound, or both
+    # one-rank mpiruns (--jobs 1: the runner leaves OpenMPI's binding on) would bind their rank to core 0.
+    env = dict(sweep_env(), OMPI_MCA_hwloc_base_binding_policy="none")
+    whole = subprocess.Popen(run + [str(spec_u)] + opts, env=env, cwd=REPO_ROOT, stdin=subprocess.DEVNULL,
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
-    killed = subprocess.Popen(run + [str(spec_k)] + opts, env=sweep_env(), cwd=REPO_ROOT, stdin=subprocess.DEVNULL,
+    killed = subprocess.Popen(run + [str(spec_k)] + opts, env=env, cwd=REPO_ROOT, stdin=subprocess.DEVNULL,
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     escaped = []
     try:

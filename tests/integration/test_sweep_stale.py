@@ -3,7 +3,7 @@ changed recomputes exactly what changed and merges to what a fresh sweep of the 
 without the re-run, or over a truncated task file, is refused naming the task, its file and the key;
 the merged file goes only where it cannot be mistaken for a task or silently replace another.
 
-One small sweep (2 tasks: k2a = 0, 1 on n_front 96, no contact and kτ = 0.3, ~7 s) is computed once;
+One small sweep (2 tasks: k2a = 0, 1 on n_front 64, no contact and kτ = 0.3) is computed once;
 each scenario copies its folder and changes the spec."""
 import os
 import re
@@ -20,7 +20,9 @@ from sweep_runs import SWEEP_TIMEOUT, needs_complex, ok, run_sweep, task_files, 
 
 pytestmark = needs_complex
 
-VARY = {"crack.b": [1.0], "load.k2a": [0.0, 1.0], "mesh.n_front": [96], "mesh.band_rings": [2],
+# Penny only, so n_front 64 keeps the 2-ring band within the crack (a/b = 2 would need >= 88); what is
+# checked (staleness, reuse by value, merges equal to fresh sweeps) does not depend on the mesh size.
+VARY = {"crack.b": [1.0], "load.k2a": [0.0, 1.0], "mesh.n_front": [64], "mesh.band_rings": [2],
         "solver.sif_rows": [2], "contact.harmonics": [4]}
 SMALL = {"base": str(REPO_ROOT / "tests" / "cases" / "penny_constant.yaml"), "vary": VARY, "friction": [None, 0.3],
          "contact": {"normal_pressure": 1.0}, "output": "out"}
@@ -87,20 +89,20 @@ def copy_of(first, folder, spec):
 
 
 def test_changed_mesh_recomputes_every_task_and_merges_as_a_fresh_sweep(first, tmp_path):
-    """(a) mesh.n_front 96 → 112 (a key with one value: the names stay): both tasks are stale, `list` says
-    so naming the key, `run` recomputes both, and the merge equals a fresh sweep of n_front 112."""
-    spec = spec_with(**{"mesh.n_front": [112]})
+    """(a) mesh.n_front 64 → 80 (a key with one value: the names stay): both tasks are stale, `list` says
+    so naming the key, `run` recomputes both, and the merge equals a fresh sweep of n_front 80."""
+    spec = spec_with(**{"mesh.n_front": [80]})
     here = copy_of(first, tmp_path / "here", spec)
     listed = ok(run_sweep("list", here / "spec.yaml")).stdout
-    assert listed.count("[stale: ") == 2 and listed.count("mesh.n_front: recorded 96, the spec asks 112") == 2, listed
+    assert listed.count("[stale: ") == 2 and listed.count("mesh.n_front: recorded 64, the spec asks 80") == 2, listed
     assert to_run(sweep(here, spec)) == (2, 2)
     logs = "".join(p.read_text() for p in (here / "out").glob("*.log"))
-    assert logs.count("recomputed (stale: ") == 2 and "mesh.n_front: recorded 96, the spec asks 112" in logs, logs
+    assert logs.count("recomputed (stale: ") == 2 and "mesh.n_front: recorded 64, the spec asks 80" in logs, logs
     fresh = tmp_path / "fresh"
     assert to_run(sweep(fresh, spec)) == (2, 2)
     assert_same_curves(merge(here), merge(fresh))
     with h5py.File(here / "merged.h5", "r") as f:
-        assert yaml.safe_load(f.attrs["base_case"])["mesh"]["n_front"] == 112
+        assert yaml.safe_load(f.attrs["base_case"])["mesh"]["n_front"] == 80
     assert to_run(sweep(here, spec)) == (2, 0)              # now done: nothing to run
 
 

@@ -1,6 +1,8 @@
 """Sweep workers (`sweep task SPEC IDS`, app.sweep.cli): one MPI start-up over several tasks gives the
 task files of the tasks run one by one, each task between its start/end lines; and in `sweep run` a
 worker that dies in a task costs that task only (the injected-fault hook, stage "task")."""
+import concurrent.futures
+
 import h5py
 import numpy as np
 
@@ -10,16 +12,18 @@ from sweep_runs import N_TASKS, SWEEP_TIMEOUT, TASK_NAMES, needs_complex, ok, ru
 pytestmark = needs_complex
 
 MARK = "@bie_mpi.sweep.task"
+# Two one-rank mpiruns at once must not both bind to core 0 (app.sweep.runner.worker_env does the same).
+UNBOUND = {"OMPI_MCA_hwloc_base_binding_policy": "none"}
 # Attributes that record when and how long, not what (they differ between any two runs), and the
 # dimension scales' object references (file addresses).
 CLOCK = {"seconds", "setup_seconds", "created", "hostname", "wall_seconds", "DIMENSION_LIST", "REFERENCE_LIST"}
 
 
-def _task(spec, ids, ranks=1, feed=None):
+def _task(spec, ids, ranks=1, feed=None, env=()):
     """`sweep task SPEC IDS` under mpirun; with feed (text), `--feed` with it on the standard input."""
     cmd = [mpirun_executable() or "mpirun", "-n", str(ranks), python_executable(), "-m", "bie_mpi.sweep", "task",
            str(spec), ids] + ([] if feed is None else ["--feed"])
-    return run_command(cmd, env=sweep_env(), timeout=SWEEP_TIMEOUT, cwd=spec.parent, input=feed)
+    return run_command(cmd, env=dict(sweep_env(), **dict(env)), timeout=SWEEP_TIMEOUT, cwd=spec.parent, input=feed)
 
 
 def _content(path):
@@ -44,8 +48,11 @@ def test_one_worker_writes_the_files_of_tasks_run_alone(tmp_path):
     res = ok(_task(spec_w, f"0-{N_TASKS - 1}"))
     marks = [line[line.index(MARK):].split()[1:] for line in res.stdout.splitlines() if MARK in line]
     assert marks == [m for t in range(N_TASKS) for m in ([str(t), "start"], [str(t), "end", "0"])], res.stdout
-    for t in range(N_TASKS):
-        ok(_task(spec_1, str(t)))
+    # each task alone (its own MPI start-up, one rank), two at a time on the two cores; unbound, or both
+    # mpiruns would bind their rank to core 0 (app.sweep.runner.worker_env does the same for --jobs 2)
+    with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
+        for res in pool.map(lambda t: _task(spec_1, str(t), env=UNBOUND), range(N_TASKS)):
+            ok(res)
     files_w, files_1 = task_files(spec_w.parent), task_files(spec_1.parent)
     assert [p.name for p in files_w] == [p.name for p in files_1] == sorted(f"{n}.h5" for n in TASK_NAMES)
     for a, b in zip(files_w, files_1):

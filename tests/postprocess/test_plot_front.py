@@ -58,12 +58,14 @@ def test_quarter_unfolded_ratios(runs, tmp_path, kind):
 
 
 def test_quarter_equals_whole_crack(runs, tmp_path):
+    drawn = {}
     for args in ((), ("--absolute",)):
         q, w = _front(runs["quarter"], tmp_path, *args), _front(runs["whole"], tmp_path, *args)
+        drawn[args] = w
         np.testing.assert_allclose(q["beta_deg"], w["beta_deg"], rtol=0, atol=1e-9)
         for col in set(q) - {"beta_deg"}:
             np.testing.assert_allclose(q[col], w[col], rtol=0, atol=QUARTER_WHOLE_TOL * np.abs(w[col]).max())
-    whole = _front(runs["whole"], tmp_path)           # a whole-crack run is drawn as stored
+    whole = drawn[()]                                 # a whole-crack run is drawn as stored (the plain run above)
     sif = _sif(runs["whole"])
     np.testing.assert_array_equal(whole["beta_deg"], sif["beta_deg"])
     np.testing.assert_array_equal(whole["KII_over_static"], sif["KII_over_static"])

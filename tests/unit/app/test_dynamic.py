@@ -52,13 +52,16 @@ _cache = {}
 
 
 def solve(n_front, k2a, **solver):
-    key = (n_front, float(k2a), tuple(sorted(solver.items())))
+    """The solve of the validated case, cached by that case: settings spelled out at their default value
+    (kernel="hybrid") are the same case, solved once."""
+    raw = yaml.safe_load((REPO_ROOT / "tests" / "cases" / "penny_constant.yaml").read_text())
+    raw["mesh"]["n_front"] = n_front
+    raw["load"]["k2a"] = float(k2a)
+    raw["solver"].update(solver)
+    case = casemod.validate(raw)
+    key = yaml.safe_dump(case, sort_keys=True)
     if key not in _cache:
-        raw = yaml.safe_load((REPO_ROOT / "tests" / "cases" / "penny_constant.yaml").read_text())
-        raw["mesh"]["n_front"] = n_front
-        raw["load"]["k2a"] = float(k2a)
-        raw["solver"].update(solver)
-        _cache[key] = solve_case(casemod.validate(raw), MPI.COMM_SELF)
+        _cache[key] = solve_case(case, MPI.COMM_SELF)
     return _cache[key]
 
 
