@@ -84,16 +84,12 @@ def resolved_harmonics(case, mesh):
     return len(orders) - len(closed_orders(mesh, case["load"]["k2a"], orders, c["min_ppw"], c["closure_from"], EDGE_KS))
 
 
-def lifted_unknowns(case, mesh):
+def lifted_unknowns(case):
     """(lifted harmonics, unknowns of each on its finer mesh) of contact.lift (app.lift, app.setting.Setting.lifts)."""
-    c = case["contact"]
-    if c is None or not c.get("lift"):
-        return 0, 0
-    from ..bem import mesh as meshmod
-    closed = closed_orders(mesh, case["load"]["k2a"], odd_orders(c["harmonics"]), c["min_ppw"], c["closure_from"], EDGE_KS)
-    lifted = sorted(closed)[:c["lift"]]
+    lifted = config.lifted_orders(case)
     if not lifted:
         return 0, 0
+    from ..bem import mesh as meshmod
     fine = config.lift_case(case, max(lifted))
     return len(lifted), 2 * meshmod.build(fine).n * points_per_element(case["mesh"]["element"])
 
@@ -150,7 +146,7 @@ def _estimate(case, mesh, ranks, complex_build, free_system):
     if contact:
         c_ = case["contact"]
         loop = CONTACT_BASE + (LOOP_ARRAYS + 2 * c_["anderson"]) * 8.0 * 4 * c_["harmonics"] * unknowns
-    n_lift, n_fine = lifted_unknowns(case, mesh)
+    n_lift, n_fine = lifted_unknowns(case)
     # each lifted system on the worst group (a bound) in units of its own size: its rows, its factor, F's static rows
     # while assembled, the temporaries of assembly and of the condition estimate, LIFT_EXTRA in all with c; and the
     # transfers P, R and P R (8 B each, n_F × n_C, n_C × n_F, n_F × n_F per component)

@@ -70,11 +70,12 @@ class Setting:
         return grid, hset
 
     def lifted_orders(self, orders):
-        """The lowest contact.lift orders the mesh would put on the closure (app.lift); [] without."""
-        c = self.case["contact"]
-        if not c or not c["lift"]:
+        """The orders of `orders` that contact.lift lifts (config.lifted_orders: the lowest the case's own harmonics
+        put on the closure, so that the error estimate's 2K harmonics lift the same); [] without."""
+        if self.case["contact"] is None:
             return []
-        return sorted(closed_orders(self.mesh, self.k2a, orders, c["min_ppw"], c["closure_from"], EDGE_KS))[:c["lift"]]
+        held = {int(k) for k in orders}
+        return [k for k in config.lifted_orders(self.case) if k in held]
 
     def lifts(self, orders):
         """{k: solvers.lifted.Lift} of the lifted orders on the finer mesh (self.fine, built once and kept: its

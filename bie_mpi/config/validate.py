@@ -277,4 +277,19 @@ def validate(raw, as_contact=False):
     if element == "constant" and case["contact"] is not None and case["contact"]["lift"]:
         raise CaseError(f"contact.lift = {case['contact']['lift']}: only for mesh.element = sqrt_quadratic or "
                         "sqrt_constant (piecewise constants' closure has no edge to lift); use 0")
+    if case["contact"] is not None and case["contact"]["lift"] and lifted_orders(case):
+        lift_n_front(case, max(lifted_orders(case)))        # the finer mesh must exist: CaseError now, not mid-run
     return case
+
+
+def lifted_orders(case):
+    """The orders contact.lift lifts: the lowest contact.lift of the case's odd harmonics that the mesh puts on the
+    closure (solvers.closure.closed_orders' rule, from the mesh's h); [] without contact.lift."""
+    if case["contact"] is None or not case["contact"]["lift"]:
+        return []
+    c, mesh, k2a = case["contact"], case["mesh"], case["load"]["k2a"]
+    h = _quarter_h(case["crack"]["b"] / case["crack"]["a"], mesh["n_front"], mesh["band_rings"], mesh["front_ratio"],
+                   mesh["front_grading"], mesh["interior_ratio"])
+    closed = [k for k in range(1, 2 * c["harmonics"], 2) if _ppw(h, k * k2a) < c["min_ppw"]
+              or (c["closure_from"] and k >= c["closure_from"] and k * k2a >= EDGE_KS)]
+    return closed[:c["lift"]]

@@ -52,7 +52,7 @@ def cost_terms(case, frictions, ranks=RANKS, mesh=None):
     assembled = (min(per_group, 1) if static else per_group) * n * n * share
     loops = sum(1 for f in frictions if f is not None) if case["contact"] is not None else 0
     harmonics = case["contact"]["harmonics"] if loops else 0
-    n_lift, n_fine = memory.lifted_unknowns(case, mesh)
+    n_lift, n_fine = memory.lifted_unknowns(case)
     return {"start": 1.0, "assembly_dynamic": 0.0 if static else assembled + n_lift * (n_fine / 2) ** 2 * share,
             "assembly_static": assembled if static else 0.0,
             "solve": loops * ITERATIONS * (per_group * (2 * n) ** 2 + n_lift * n_fine ** 2) * share,

@@ -106,3 +106,14 @@ def test_lifted_harmonic_is_what_the_closure_stands_for(runs):
 def test_piecewise_constants_refuse_lift():
     with pytest.raises(config.CaseError, match="contact.lift = 1: only for mesh.element"):
         _case(**{"mesh.element": "constant", "mesh.band_rings": 4, "solver.sif_rows": 2, "contact.lift": 1})
+
+
+def test_a_finer_mesh_beyond_the_largest_is_refused_at_validation(monkeypatch):
+    """The small penny at k2a 3 lifts k = 5 to n_front 68 (above); with the largest mesh n_front 64
+    (config.schema.MAX_N_FRONT lowered from 4096 for the test) that is a one-line CaseError at validation, before
+    anything is assembled."""
+    import sys
+    assert config.lifted_orders(_case(**{"contact.lift": 1})) == [5]
+    monkeypatch.setattr(sys.modules["bie_mpi.config.validate"], "MAX_N_FRONT", 64)   # the module, not config.validate()
+    with pytest.raises(config.CaseError, match=r"^contact.lift = 1: harmonic k = 5 at k2a 3 needs n_front > 64 for "):
+        _case(**{"contact.lift": 1})

@@ -27,11 +27,10 @@ def test_lift_adds_the_finer_mesh_systems():
     """contact.lift = 1 on the penny at k2a 5.6 (split n_front 64 closes k = 5; its finer mesh n_front 128): the
     lifted harmonic's assembly, LU and back-substitutions on its 2 n_F unknowns."""
     from bie_mpi.app.memory import lifted_unknowns
-    from bie_mpi.bem import mesh as meshmod
     plain = build_case(1.0, 5.6, 0.3, mesh={"element": "sqrt_quadratic"})
     lifted = build_case(1.0, 5.6, 0.3, mesh={"element": "sqrt_quadratic"}, contact={"lift": 1})
-    n_lift, n_fine = lifted_unknowns(lifted, meshmod.build(lifted))
-    assert n_lift == 1 and n_fine == 4500 and lifted_unknowns(plain, meshmod.build(plain)) == (0, 0)
+    n_lift, n_fine = lifted_unknowns(lifted)
+    assert n_lift == 1 and n_fine == 4500 and lifted_unknowns(plain) == (0, 0)
     a, b = est.cost_terms(plain, FRICTIONS), est.cost_terms(lifted, FRICTIONS)
     share = 1.0                                      # k = 1, 3 assembled on the run's mesh: 2 groups of 1 rank
     assert b["lu"] == pytest.approx(8 / 3 * n_fine ** 3 * share) and a["lu"] == 0
