@@ -1,7 +1,7 @@
 """What lifting the first closed orders onto a finer mesh buys: the run's R with them on the edge closure
 against R with them assembled on a finer mesh F (solvers.lifted, app.lift), the friction law on the run's points.
 
-    mpirun -n 2 .venv/bin/python benchmarks/lifted_order.py --points 1:5.6,1:5 --count 1 [--json PATH]
+    mpirun -n 2 .venv/bin/python benchmarks/lifted_order.py --points 1:5.6,1:5 [--count 1] [--json PATH]
 
 For each point b/a:k2a, the seed sweep's case (jobs/seed_figs.yaml, both friction values in lockstep, contact.tol
 1e-6, the estimate's 2K harmonics) on its own mesh C, then with contact.lift = count: the first `count` orders C

@@ -160,6 +160,10 @@ MESH_HARMONICS = 16
 # n_front 72 (2.14 per wavelength) R moved by +6 % and the harmonic's slip was 170 × the closure's (spurious modes);
 # on 96 (2.92) R within 0.07 % of 128's but 4 × the loop's iterations; on 128 (3.88) the run's iterations.
 LIFT_PPW = 3.85
+# contact.lift at most LIFT_MAX: lifting two orders (k = 5, 7 to n_front 180, the same penny) took the kτ 0.3 loop
+# 2768 iterations against 74 with one lifted and 63 with none (the composite R H_F⁻¹ P of two lifted orders slows
+# Douglas–Rachford; not understood yet), so two or more are refused until it is.
+LIFT_MAX = 1
 # The contact section when the faces are pressed together and interact by Coulomb friction.
 CONTACT = {
     "friction": (REQUIRED, float, lambda v: 0 <= v <= 100, "the friction coefficient k_tau in [0, 100]"),
@@ -176,9 +180,9 @@ CONTACT = {
     "closure_from": (AUTO, int, lambda v: 0 <= v <= 127,
                      "auto or the harmonic order from which a harmonic with k*k2a >= EDGE_KS takes the closure "
                      "although the mesh resolves it (0: never), 0..127"),
-    "lift": (0, int, lambda v: 0 <= v <= 8,
-             "how many of the lowest orders on the edge closure are assembled on a finer mesh instead "
-             "(app.lift; the √-weighted families), 0..8"),
+    "lift": (0, int, lambda v: 0 <= v <= LIFT_MAX,
+             f"how many of the lowest orders on the edge closure are assembled on a finer mesh instead "
+             f"(app.lift; the √-weighted families), 0..{LIFT_MAX}"),
     "anderson": (5, int, lambda v: 0 <= v <= 50, "Anderson mixing memory (0 = plain iteration), 0..50"),
     "report_every": (50, int, lambda v: v >= 1, "print the residual every n-th iteration (and the last), >= 1"),
     "error_estimate": ("none", str, lambda v: v in ("none", "refine"),

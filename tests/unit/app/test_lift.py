@@ -117,3 +117,9 @@ def test_a_finer_mesh_beyond_the_largest_is_refused_at_validation(monkeypatch):
     monkeypatch.setattr(sys.modules["bie_mpi.config.validate"], "MAX_N_FRONT", 64)   # the module, not config.validate()
     with pytest.raises(config.CaseError, match=r"^contact.lift = 1: harmonic k = 5 at k2a 3 needs n_front > 64 for "):
         _case(**{"contact.lift": 1})
+
+
+def test_two_lifted_orders_are_refused():
+    """Two lifted orders slowed the loop 37-fold (config.schema.LIFT_MAX): refused with the allowed range."""
+    with pytest.raises(config.CaseError, match=r"^contact.lift = 2: must be .*0\.\.1$"):
+        _case(**{"contact.lift": 2})
