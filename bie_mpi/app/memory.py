@@ -81,7 +81,7 @@ def resolved_harmonics(case, mesh):
     if c is None:
         return 1
     orders = odd_orders(c["harmonics"])
-    return len(orders) - len(closed_orders(mesh, case["load"]["k2a"], orders, c["min_ppw"], c["closure_from"], EDGE_KS))
+    return len(orders) - len(closed_orders(mesh.points_per_wavelength, case["load"]["k2a"], orders, c["min_ppw"], c["closure_from"], EDGE_KS))
 
 
 def lifted_unknowns(case):

@@ -46,7 +46,7 @@ class Setting:
         self.static = list(static_sif(self.beta, self.b / self.a, self.mat.nu))
         self.kept_static = static_cache is not None
         self.static_cache = static_cache if self.kept_static else ({} if case["contact"] is not None else None)
-        self.fine, self._lifts = None, {}     # contact.lift: the finer mesh's Setting and its Lifts by orders
+        self.fine, self._lifts = None, {}     # contact.lift: the finer mesh's Setting and its Lifts by order
 
     def release_static(self):
         """Free the shared static rows once every harmonic is assembled (unless the caller keeps them)."""
@@ -78,15 +78,15 @@ class Setting:
         return [k for k in config.lifted_orders(self.case) if k in held]
 
     def lifts(self, orders):
-        """{k: solvers.lifted.Lift} of the lifted orders on the finer mesh (self.fine, built once and kept: its
-        stations read their SIFs); its static rows are freed once the harmonics are assembled (release_static)."""
-        lifted = tuple(self.lifted_orders(orders))
-        if lifted and lifted not in self._lifts:
-            fine = config.lift_case(self.case, max(lifted))
-            if self.fine is None or self.fine.case["mesh"]["n_front"] != fine["mesh"]["n_front"]:
-                self.fine = Setting(fine)
-            self._lifts[lifted] = lift.lifts(self, self.fine, lifted)
-        return self._lifts.get(lifted, {})
+        """{k: solvers.lifted.Lift} of the lifted orders among `orders` on the finer mesh (self.fine, built once for the
+        case's lifted orders and kept: its stations read their SIFs); its static rows are freed once the harmonics
+        are assembled (release_static)."""
+        lifted = self.lifted_orders(orders)
+        if lifted and self.fine is None:
+            every = config.lifted_orders(self.case)
+            self.fine = Setting(config.lift_case(self.case, max(every)))
+            self._lifts = lift.lifts(self, self.fine, every)
+        return {k: self._lifts[k] for k in lifted}
 
     def operator(self, k=1):
         """The operator at frequency k·ω; with contact the harmonics share their static part."""
@@ -104,7 +104,7 @@ class Setting:
         ones (lifted_orders) not among them."""
         c = self.case["contact"]
         lifted = self.lifted_orders(orders)
-        return [k for k in closed_orders(self.mesh, self.k2a, orders, c["min_ppw"], c["closure_from"], EDGE_KS)
+        return [k for k in closed_orders(self.mesh.points_per_wavelength, self.k2a, orders, c["min_ppw"], c["closure_from"], EDGE_KS)
                 if k not in lifted]
 
     def sif(self, du, orders=None, closed=None, fine=None):

@@ -6,6 +6,7 @@ import functools
 import math
 
 from ..bem import mesh as meshmod
+from ..solvers.closure import closed_orders
 from .schema import (AUTO, CONTACT, CONTACT_BAND, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, LIFT_PPW, MAX_N_FRONT,
                      MESH_HARMONICS, REQUIRED, RETIRED, SCHEMA, STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
 
@@ -284,12 +285,12 @@ def validate(raw, as_contact=False):
 
 def lifted_orders(case):
     """The orders contact.lift lifts: the lowest contact.lift of the case's odd harmonics that the mesh puts on the
-    closure (solvers.closure.closed_orders' rule, from the mesh's h); [] without contact.lift."""
+    closure (solvers.closure.closed_orders, from the mesh's h); [] without contact.lift."""
     if case["contact"] is None or not case["contact"]["lift"]:
         return []
     c, mesh, k2a = case["contact"], case["mesh"], case["load"]["k2a"]
     h = _quarter_h(case["crack"]["b"] / case["crack"]["a"], mesh["n_front"], mesh["band_rings"], mesh["front_ratio"],
                    mesh["front_grading"], mesh["interior_ratio"])
-    closed = [k for k in range(1, 2 * c["harmonics"], 2) if _ppw(h, k * k2a) < c["min_ppw"]
-              or (c["closure_from"] and k >= c["closure_from"] and k * k2a >= EDGE_KS)]
+    closed = closed_orders(lambda k_s: _ppw(h, k_s), k2a, range(1, 2 * c["harmonics"], 2), c["min_ppw"],
+                           c["closure_from"], EDGE_KS)
     return closed[:c["lift"]]

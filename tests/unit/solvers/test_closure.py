@@ -10,8 +10,8 @@ def test_closed_by_elements_per_wavelength_and_by_order():
     orders = odd_orders(16)
     k2a = 1.0
     by_ppw = [int(k) for k in orders if mesh.points_per_wavelength(k * k2a) < 2.0]
-    assert closed_orders(mesh, k2a, orders, 2.0, 0, EDGE_KS) == by_ppw == [31]
-    assert closed_orders(mesh, k2a, orders, 2.0, 13, EDGE_KS) == list(range(13, 32, 2))       # k·k2a >= EDGE_KS = 10 too
+    assert closed_orders(mesh.points_per_wavelength, k2a, orders, 2.0, 0, EDGE_KS) == by_ppw == [31]
+    assert closed_orders(mesh.points_per_wavelength, k2a, orders, 2.0, 13, EDGE_KS) == list(range(13, 32, 2))       # k·k2a >= EDGE_KS = 10 too
     low = 0.5                                                                         # k·k2a < 10 below k = 21
-    assert closed_orders(mesh, low, orders, 2.0, 13, EDGE_KS) == [k for k in range(21, 32, 2) if k * low >= EDGE_KS]
-    assert closed_orders(mesh, 0.0, orders, 2.0, 13, EDGE_KS) == []                            # static: nothing closes
+    assert closed_orders(mesh.points_per_wavelength, low, orders, 2.0, 13, EDGE_KS) == [k for k in range(21, 32, 2) if k * low >= EDGE_KS]
+    assert closed_orders(mesh.points_per_wavelength, 0.0, orders, 2.0, 13, EDGE_KS) == []                            # static: nothing closes
