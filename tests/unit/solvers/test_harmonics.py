@@ -41,7 +41,7 @@ def _set(st, shift_scale=1.0, min_ppw=None, free=False):
     grid = friction.TimeGrid(odd_orders(c["harmonics"]))
     shifts = shift_scale * c["step"] * grid.rate
     closed = st.closed_orders(grid.orders) if min_ppw is None else closed_orders(
-        st.mesh, st.k2a, grid.orders, min_ppw, c["closure_from"], EDGE_KS)
+        st.mesh.points_per_wavelength, st.k2a, grid.orders, min_ppw, c["closure_from"], EDGE_KS)
     hset = HarmonicSet(COMM, st.operator, st.mesh.n, grid.orders, shifts, closed, free=free)
     return grid, shifts, hset
 
