@@ -3,7 +3,8 @@ solved on a finer mesh F while the friction law lives on the run's mesh C).
 
 For target points x and the source mesh's nodal basis L_j of element e(x), the element holding x:
   traction (no edge factor): t(x) = Σ_j L_j(x) t_j                       (traction_matrix);
-  slip (Δu = w·φ, bem.weighted_operator): Δu(x) = w(x) Σ_j L_j(x) Δu_j / w(y_j)   (slip_matrix).
+  slip (Δu = w·φ, bem.weighted_operator): Δu(x) = w(x) Σ_j L_j(x) Δu_j / w(y_j)   (slip_matrix);
+  and back: the nodal slip that fits given values at a finer mesh's points best (slip_fit_matrix).
 Both reproduce the fields of the source space exactly (a polynomial of the basis's degree, times w for
 the slip); on the source's own points both matrices are the identity to rounding. They act on each
 component of a point's 2-vector alike, so the full operators are M ⊗ I₂ (expand). Quadrant meshes
@@ -15,6 +16,9 @@ from .rays import weight
 
 # Target points per chunk of the point-in-polygon test: bounds its (points × elements × vertices) arrays.
 LOCATE_CHUNK = 256
+# slip_fit_matrix's check that the fit reproduces the mesh's slip space: S⁺S = I to rounding (a least-squares
+# solve of entries O(1); measured ≤ 1e-13 on the lifted meshes), far above it when an element holds too few points.
+FIT_TOL = 1e-8
 
 
 def locate(points, verts, centroids):
@@ -57,6 +61,22 @@ def slip_matrix(points, mesh, basis):
     out[np.arange(len(points))[:, None], elem[:, None] * basis.m + np.arange(basis.m)] = \
         weight(points, mesh.aspect)[:, None] * values / w_nodes
     return out
+
+
+def slip_fit_matrix(points, mesh, basis):
+    """(N·M, P): a slip component given at the points (P ≥ N·M, those of a finer mesh) → the nodal values of
+    `mesh`'s slip space that fit it in least squares, S⁺ with S = slip_matrix(points, mesh, basis). It
+    reproduces that space exactly (S⁺S = I: ValueError when the points cannot tell its functions apart). A
+    lifted harmonic (solvers.lifted) brings its slip back this way rather than by sampling it at the run's
+    points: R H_F⁻¹ P is then F's operator seen through the run's slip space, and its Douglas–Rachford
+    reflection keeps the spectral radius of the assembled harmonics (≤ 1.04 against 1.02–1.16), where the
+    samples' reached 1.25–1.78 and slowed the loop (docs/performance.md, "Lifted harmonics")."""
+    s = slip_matrix(points, mesh, basis)
+    fit = np.linalg.pinv(s)
+    if np.max(np.abs(fit @ s - np.eye(s.shape[1]))) > FIT_TOL:
+        raise ValueError(f"slip_fit_matrix: {len(points)} points do not determine the {s.shape[1]} slip "
+                         "functions of the mesh (too few in some element)")
+    return fit
 
 
 def expand(m):

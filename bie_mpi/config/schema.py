@@ -160,6 +160,11 @@ MESH_HARMONICS = 16
 # n_front 72 (2.14 per wavelength) R moved by +6 % and the harmonic's slip was 170 × the closure's (spurious modes);
 # on 96 (2.92) R within 0.07 % of 128's but 4 × the loop's iterations; on 128 (3.88) the run's iterations.
 LIFT_PPW = 3.85
+# ... and at least LIFT_MIN_RATIO × the run's n_front, so that every element of the run's mesh holds enough of the
+# finer mesh's points for the least-squares fit of the slip (bem.transfer.slip_fit_matrix: 6 functions per element;
+# at 1.5 × at least 6 points per element and a condition number ≤ 80 on both shapes, at 1.33 × singular). An order
+# closed by its elements per wavelength (< min_ppw = 2) asks for ≥ 3.85 / 2 × anyway.
+LIFT_MIN_RATIO = 1.5
 # contact.lift at most LIFT_MAX: lifting two orders (k = 5, 7 to n_front 180, the same penny) took the kτ 0.3 loop
 # 2768 iterations against 74 with one lifted and 63 with none (the composite R H_F⁻¹ P of two lifted orders slows
 # Douglas–Rachford; not understood yet), so two or more are refused until it is.

@@ -7,7 +7,7 @@ import math
 
 from ..bem import mesh as meshmod
 from ..solvers.closure import closed_orders
-from .schema import (AUTO, CONTACT, CONTACT_BAND, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, LIFT_PPW, MAX_N_FRONT,
+from .schema import (AUTO, CONTACT, CONTACT_BAND, EDGE_KS, FAMILY_AUTO, HARMONICS_AUTO, LIFT_MIN_RATIO, LIFT_PPW, MAX_N_FRONT,
                      MESH_HARMONICS, REQUIRED, RETIRED, SCHEMA, STEP_AUTO, WAVELENGTH_N_FRONTS, WAVELENGTH_PPW, CaseError)
 
 
@@ -123,13 +123,15 @@ def refined_n_front(n_front, factor=REFINE_FACTOR):
 
 
 def lift_n_front(case, k):
-    """n_front of the finer mesh of contact.lift (app.lift): the smallest multiple of 4 above the case's with
-    >= LIFT_PPW elements per shear wavelength at order k (the case's band keys; CaseError beyond MAX_N_FRONT)."""
+    """n_front of the finer mesh of contact.lift (app.lift): the smallest multiple of 4, at least LIFT_MIN_RATIO × the
+    case's, with >= LIFT_PPW elements per shear wavelength at order k (the case's band keys; CaseError beyond
+    MAX_N_FRONT)."""
     mesh, k2a = case["mesh"], case["load"]["k2a"]
     keys = (case["crack"]["b"] / case["crack"]["a"], mesh["band_rings"], mesh["front_ratio"], mesh["front_grading"],
             mesh["interior_ratio"])
     h = _quarter_h(keys[0], mesh["n_front"], *keys[1:])
-    n = max(mesh["n_front"] + 4, 4 * int(math.ceil(mesh["n_front"] * LIFT_PPW / _ppw(h, k * k2a) / 4)))
+    n = max(refined_n_front(mesh["n_front"], LIFT_MIN_RATIO),
+            4 * int(math.ceil(mesh["n_front"] * LIFT_PPW / _ppw(h, k * k2a) / 4)))
     while n <= MAX_N_FRONT and _ppw(_quarter_h(keys[0], n, *keys[1:]), k * k2a) < LIFT_PPW:
         n += 4
     if n > MAX_N_FRONT:

@@ -1,8 +1,10 @@
-"""1-norm condition estimates of a factorised system and the one-line report naming its harmonic.
+"""1-norm condition estimates of a factorised system and the one-line report naming its harmonic; the loop's
+linear step checked for expansion.
 
 `cond1_dense(a)`: LAPACK ?getrf + ?gecon of a whole matrix (tests and benchmarks);
 `cond1_rows(...)`: a distributed lower bound from a system's rows and solves (solvers.dense.DenseSystem.cond1);
-`conditioning_message(...)`: the warning line. docs/reliability.md says where they are called.
+`conditioning_message(...)`: the warning line. docs/reliability.md says where they are called;
+`reflection_radius(g, shift)`: the spectral radius of a harmonic's Douglas–Rachford reflection (tests and benchmarks).
 """
 import numpy as np
 
@@ -76,3 +78,15 @@ def conditioning_message(order, cond, limit=ILL_CONDITIONED):
     return (f"WARNING: harmonic k = {order}: the factorised operator is {what} (1-norm condition "
             f"estimate {est} > {limit:.0e}); results for this harmonic lose digits: refine mesh.n_front "
             f"or check the physics (a k2a at an eigenfrequency of the discrete operator?)")
+
+
+def reflection_radius(g, shift):
+    """Spectral radius of the Douglas–Rachford reflection 2J − I of one harmonic's linear step (solvers.friction),
+    G the dense map from its right-hand side to Δu (H⁻¹; R H_F⁻¹ P for a lifted one) and shift s = γλ_k:
+    J = H(H + s)⁻¹, so 2J − I = (I − sG)(I + sG)⁻¹. At most 1 when G's eigenvalues μ have Re(s̄/μ) ≥ 0 (the
+    harmonic monotone for the loop); above 1 the loop's linear part expands some mode (tests and benchmarks:
+    docs/performance.md, "Lifted harmonics")."""
+    g = np.asarray(g)
+    eye = np.eye(len(g))
+    reflect = np.linalg.solve((eye + shift * g).T, (eye - shift * g).T).T
+    return float(np.max(np.abs(np.linalg.eigvals(reflect))))

@@ -3,7 +3,8 @@ the run's points C (a mesh per harmonic; the mesh too coarse for harmonic k is w
 
 The loop hands harmonic k a right-hand side b on C and needs Δu_C = (H + s I)⁻¹ b and H Δu_C (s = γλ_k,
 solvers.harmonics): the faces' traction on C is t = b − s Δu_C. With t taken to F by its interpolant P and the
-slip brought back by R (bem.transfer: P = traction_matrix ⊗ I₂ at F's points, R = slip_matrix ⊗ I₂ at C's),
+slip brought back by R (bem.transfer: P = traction_matrix ⊗ I₂ at F's points, R = slip_fit_matrix ⊗ I₂, the
+least-squares fit of F's slip by C's slip space),
 H_F Δu_F = P t and Δu_C = R Δu_F give
 
     (H_F + s P R) Δu_F = P b,    Δu_C = R Δu_F,    H Δu_C := b − s Δu_C,

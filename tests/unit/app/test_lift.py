@@ -15,8 +15,10 @@ from mpi4py import MPI
 import bie_mpi
 from bie_mpi import config
 from bie_mpi.app.setting import Setting
+from bie_mpi.bem import transfer
 from bie_mpi.config.schema import LIFT_PPW
 from bie_mpi.solvers import friction
+from bie_mpi.solvers.conditioning import reflection_radius
 from bie_mpi.solvers.harmonics import HarmonicSet
 from bie_mpi.solvers.lifted import Lift
 
@@ -101,6 +103,27 @@ def test_lifted_harmonic_is_what_the_closure_stands_for(runs):
         ratio = np.abs(closure[big]) / np.abs(got[big])
         assert EDGE_RATIO[0] < ratio.min() and ratio.max() < EDGE_RATIO[1], (name, ratio.min(), ratio.max())
         assert np.max(np.abs(got - closure)) > 1e-3 * np.max(np.abs(closure))     # and it is not the closure's
+
+
+def test_the_lifted_step_expands_no_more_than_the_assembled_ones():
+    """The loop's linear step of every harmonic, as the spectral radius of its Douglas–Rachford reflection
+    (solvers.conditioning.reflection_radius): on the small penny at k2a 1 (16 harmonics, k = 13 lifted to n_front 56)
+    the lifted order's, with F's slip fitted by C's slip space (bem.transfer.slip_fit_matrix), stays within the
+    assembled orders' (measured 0.72 against 0.77-1.04), where F's slip sampled at C's points reaches 1.07: the
+    expansion that slowed and stalled the loop (docs/performance.md, "Lifted harmonics")."""
+    st = Setting(_case(**{"load.k2a": 1.0, "contact.harmonics": 16, "contact.lift": 1}))
+    c = st.case["contact"]
+    grid = friction.TimeGrid(friction.odd_orders(c["harmonics"]))
+    lifts, closed = st.lifts(grid.orders), st.closed_orders(grid.orders)
+    assert list(lifts) == [13]
+    shift = dict(zip(grid.orders, c["step"] * grid.rate))
+    assembled = max(reflection_radius(np.linalg.inv(st.operator(k).block(0, st.n)), shift[k])
+                    for k in grid.orders if k not in closed and k not in lifts)
+    lf = lifts[13]
+    x = np.linalg.solve(lf.operator.block(0, lf.n), transfer.expand(lf.to_fine))         # H_F⁻¹ P
+    fit = reflection_radius(transfer.expand(lf.to_run) @ x, shift[13])
+    sampled = reflection_radius(transfer.expand(transfer.slip_matrix(st.points, st.fine.mesh, st.fine.basis)) @ x, shift[13])
+    assert fit <= assembled < sampled, (fit, assembled, sampled)
 
 
 def test_piecewise_constants_refuse_lift():

@@ -81,3 +81,23 @@ def test_expand_acts_on_each_component():
     m = np.array([[1.0, 2.0], [3.0, 4.0]])
     v = np.array([[1.0, 10.0], [2.0, 20.0]])                     # (points, components)
     assert np.array_equal((transfer.expand(m) @ v.reshape(-1)).reshape(2, 2), m @ v)
+
+
+@pytest.mark.parametrize("aspect", [1.0, 0.5], ids=["penny", "ellipse"])
+def test_the_slip_fit_reproduces_the_coarse_slip_space(aspect):
+    """slip_fit_matrix from a mesh of 1.5 × the n_front (config.schema.LIFT_MIN_RATIO) to the coarse one's nodal
+    slip: exact on the coarse slip space (S⁺S = I); on the coarse mesh's own points it is the identity."""
+    (coarse, cb), (fine, fb) = band_mesh(aspect, 48), band_mesh(aspect, 72)
+    fit = transfer.slip_fit_matrix(fb.points.reshape(-1, 2), coarse, cb)
+    spread = transfer.slip_matrix(fb.points.reshape(-1, 2), coarse, cb)
+    assert np.max(np.abs(fit @ spread - np.eye(coarse.n * cb.m))) < EXACT_TOL
+    own = cb.points.reshape(-1, 2)
+    assert np.max(np.abs(transfer.slip_fit_matrix(own, coarse, cb) - np.eye(len(own)))) < EXACT_TOL
+
+
+def test_the_slip_fit_refuses_too_few_points():
+    """From the penny's n_front 64 to 48 (1.33 ×) an element of the coarse mesh holds 5 of the finer mesh's points,
+    fewer than its 6 functions: refused, not a fit that silently loses part of the coarse space."""
+    (coarse, cb), (fine, fb) = band_mesh(1.0, 48), band_mesh(1.0, 64)
+    with pytest.raises(ValueError, match="do not determine"):
+        transfer.slip_fit_matrix(fb.points.reshape(-1, 2), coarse, cb)
