@@ -68,9 +68,9 @@ def slip_fit_matrix(points, mesh, basis):
     `mesh`'s slip space that fit it in least squares, S⁺ with S = slip_matrix(points, mesh, basis). It
     reproduces that space exactly (S⁺S = I: ValueError when the points cannot tell its functions apart). A
     lifted harmonic (solvers.lifted) brings its slip back this way rather than by sampling it at the run's
-    points: R H_F⁻¹ P is then F's operator seen through the run's slip space, and its Douglas–Rachford
-    reflection keeps the spectral radius of the assembled harmonics (≤ 1.04 against 1.02–1.16), where the
-    samples' reached 1.25–1.78 and slowed the loop (docs/performance.md, "Lifted harmonics")."""
+    points: R H_F⁻¹ P is then F's operator seen through the run's slip space, and the spectral radius of its
+    Douglas–Rachford reflection stays within the assembled harmonics' (0.93–1.04 against 1.03–1.16), where the
+    samples' reached 1.25–1.78 and slowed or stalled the loop (docs/performance.md, "Lifted harmonics")."""
     s = slip_matrix(points, mesh, basis)
     fit = np.linalg.pinv(s)
     if np.max(np.abs(fit @ s - np.eye(s.shape[1]))) > FIT_TOL:

@@ -165,10 +165,11 @@ LIFT_PPW = 3.85
 # at 1.5 × at least 6 points per element and a condition number ≤ 80 on both shapes, at 1.33 × singular). An order
 # closed by its elements per wavelength (< min_ppw = 2) asks for ≥ 3.85 / 2 × anyway.
 LIFT_MIN_RATIO = 1.5
-# contact.lift at most LIFT_MAX: lifting two orders (k = 5, 7 to n_front 180, the same penny) took the kτ 0.3 loop
-# 2768 iterations against 74 with one lifted and 63 with none (the composite R H_F⁻¹ P of two lifted orders slows
-# Douglas–Rachford; not understood yet), so two or more are refused until it is.
-LIFT_MAX = 1
+# contact.lift at most LIFT_MAX: measured to converge like the unlifted loop up to 4 lifted orders (the small penny,
+# n_front 24, k2a 3: 62 iterations, 71-77 with 1-4 lifted) and with 2 at the seed's scale (the same penny at k2a 5.6,
+# k = 5, 7 to n_front 180: 90 iterations at kτ 0.3). Each further order raises F's n_front, whose LU grows like
+# (k·k2a)⁶. (With the slip sampled at C's points instead of fitted, two lifted orders had taken 2768 iterations.)
+LIFT_MAX = 4
 # The contact section when the faces are pressed together and interact by Coulomb friction.
 CONTACT = {
     "friction": (REQUIRED, float, lambda v: 0 <= v <= 100, "the friction coefficient k_tau in [0, 100]"),

@@ -142,7 +142,20 @@ def test_a_finer_mesh_beyond_the_largest_is_refused_at_validation(monkeypatch):
         _case(**{"contact.lift": 1})
 
 
-def test_two_lifted_orders_are_refused():
-    """Two lifted orders slowed the loop 37-fold (config.schema.LIFT_MAX): refused with the allowed range."""
-    with pytest.raises(config.CaseError, match=r"^contact.lift = 2: must be .*0\.\.1$"):
-        _case(**{"contact.lift": 2})
+def test_more_lifted_orders_than_measured_are_refused():
+    """contact.lift beyond config.schema.LIFT_MAX (4, the most measured): refused with the allowed range."""
+    with pytest.raises(config.CaseError, match=r"^contact.lift = 5: must be .*0\.\.4$"):
+        _case(**{"contact.lift": 5})
+
+
+def test_two_lifted_orders_converge_like_one(runs):
+    """The small penny with k = 5 and 7 lifted (n_front 96): the loop converges in about the one-lifted run's
+    iterations (measured 48 against 66, and 71 unlifted; the slip fitted, bem.transfer.slip_fit_matrix) and keeps
+    |q| ≤ g."""
+    one, _ = runs
+    two = bie_mpi.solve(FRICTION, overrides={**SMALL, "contact.lift": 2}, comm=MPI.COMM_SELF)
+    attrs, conv = two.groups["solution"][1], two.groups["convergence"][1]
+    assert list(attrs["lifted_orders"]) == [5, 7]
+    assert conv["converged"] and conv["iterations"] <= 1.5 * one.groups["convergence"][1]["iterations"]
+    q = two.groups["time"][0]["traction"] / two.case["load"]["tau"]
+    assert np.max(np.linalg.norm(q, axis=-1)) <= config.friction_strength(two.case) * (1 + 1e-12)
