@@ -158,7 +158,9 @@ MESH_HARMONICS = 16
 # same family (app.lift, solvers.lifted) with >= LIFT_PPW elements per wavelength at the highest of them. Measured
 # on the penny at k2a 5.6 lifting k = 5 (k·k2a 28) from the split n_front 64 (benchmarks/lifted_order.py): on
 # n_front 72 (2.14 per wavelength) R moved by +6 % and the harmonic's slip was 170 × the closure's (spurious modes);
-# on 96 (2.92) R within 0.07 % of 128's but 4 × the loop's iterations; on 128 (3.88) the run's iterations.
+# on 96 (2.92) R within 0.07 % of 128's but 4 × the loop's iterations; on 128 (3.88) the run's iterations. With the
+# slip fitted (bem.transfer.slip_fit_matrix) 96 takes the run's iterations too, but K_III at kτ 0.3 is 0.095 % short
+# of 128's, half that order's closure error (docs/performance.md, "The lifted slip fitted").
 LIFT_PPW = 3.85
 # ... and at least LIFT_MIN_RATIO × the run's n_front, so that every element of the run's mesh holds enough of the
 # finer mesh's points for the least-squares fit of the slip (bem.transfer.slip_fit_matrix: 6 functions per element;
