@@ -169,7 +169,7 @@ LIFT_PPW = 3.85
 LIFT_MIN_RATIO = 1.5
 # contact.lift at most LIFT_MAX: measured to converge like the unlifted loop up to 4 lifted orders (the small penny,
 # n_front 24, k2a 3: 62 iterations, 71-77 with 1-4 lifted) and with 2 at the seed's scale (the same penny at k2a 5.6,
-# k = 5, 7 to n_front 180: 90 iterations at kτ 0.3). Each further order raises F's n_front, whose LU grows like
+# k = 5, 7 to n_front 180: 68 / 90 iterations at kτ 0.02 / 0.3). Each further order raises F's n_front, whose LU grows like
 # (k·k2a)⁶. (With the slip sampled at C's points instead of fitted, two lifted orders had taken 2768 iterations.)
 LIFT_MAX = 4
 # The contact section when the faces are pressed together and interact by Coulomb friction.
