@@ -14,6 +14,7 @@ import numpy as np
 
 import bie_mpi  # noqa: F401  (first: picks the PETSc build and BLAS threads)
 from bie_mpi import config  # noqa: E402
+from bie_mpi.app.lift import dense_map  # noqa: E402
 from bie_mpi.app.setting import Setting  # noqa: E402
 from bie_mpi.bem import transfer  # noqa: E402
 from bie_mpi.solvers import friction  # noqa: E402
@@ -30,15 +31,14 @@ def radii(n_front, k2a, lift, kt):
     st = Setting(case)
     grid = friction.TimeGrid(friction.odd_orders(case["contact"]["harmonics"]))
     lifts, closed = st.lifts(grid.orders), st.closed_orders(grid.orders)
-    sample = transfer.expand(transfer.slip_matrix(st.points, st.fine.mesh, st.fine.basis)) if lifts else None
+    sample = transfer.slip_matrix(st.points, st.fine.mesh, st.fine.basis) if lifts else None
     out = {}
     for j, k in enumerate(grid.orders):
         s = case["contact"]["step"] * grid.rate[j]
         if k in lifts:
             lf = lifts[int(k)]
-            x = np.linalg.solve(lf.operator.block(0, lf.n), transfer.expand(lf.to_fine))
-            out[int(k)] = {"fit": reflection_radius(transfer.expand(lf.to_run) @ x, s),
-                           "sample": reflection_radius(sample @ x, s)}
+            out[int(k)] = {"fit": reflection_radius(dense_map(lf), s),
+                           "sample": reflection_radius(dense_map(lf, sample), s)}
         elif k not in closed:
             out[int(k)] = {"assembled": reflection_radius(np.linalg.inv(st.operator(k).block(0, st.n)), s)}
     return {"n_front": n_front, "k2a": k2a, "lift": lift, "fine_n_front": st.fine.case["mesh"]["n_front"] if lifts else 0,

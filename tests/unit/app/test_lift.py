@@ -14,6 +14,7 @@ from mpi4py import MPI
 
 import bie_mpi
 from bie_mpi import config
+from bie_mpi.app import lift
 from bie_mpi.app.setting import Setting
 from bie_mpi.bem import transfer
 from bie_mpi.config.schema import LIFT_PPW
@@ -119,10 +120,9 @@ def test_the_lifted_step_expands_no_more_than_the_assembled_ones():
     shift = dict(zip(grid.orders, c["step"] * grid.rate))
     assembled = max(reflection_radius(np.linalg.inv(st.operator(k).block(0, st.n)), shift[k])
                     for k in grid.orders if k not in closed and k not in lifts)
-    lf = lifts[13]
-    x = np.linalg.solve(lf.operator.block(0, lf.n), transfer.expand(lf.to_fine))         # H_F⁻¹ P
-    fit = reflection_radius(transfer.expand(lf.to_run) @ x, shift[13])
-    sampled = reflection_radius(transfer.expand(transfer.slip_matrix(st.points, st.fine.mesh, st.fine.basis)) @ x, shift[13])
+    fit = reflection_radius(lift.dense_map(lifts[13]), shift[13])
+    sampled = reflection_radius(lift.dense_map(lifts[13], transfer.slip_matrix(st.points, st.fine.mesh, st.fine.basis)),
+                                shift[13])
     assert fit <= assembled < sampled, (fit, assembled, sampled)
 
 
